@@ -1,0 +1,212 @@
+"""Run configuration: frozen dataclasses grouped by concern, TOML in and out.
+
+Every constant of the model is a field here, with its default from the paper
+(Tables 1-3) or from ``../shared/MODEL.md`` and a one-line description in the
+field's metadata (``doc``).  ``Config.from_dict`` overlays a nested dict on
+the defaults and rejects unknown sections, unknown keys, wrongly typed and
+out-of-range values with a ``ValueError`` that names the offending field.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, get_type_hints
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+import tomli_w
+
+INTEGRATORS = ("semi-implicit-euler", "midpoint", "rk4")
+PRECISIONS = ("float64", "float32")
+REST_MODES = ("stress-free", "normal")
+
+
+def _f(default, doc, *, lo=None, hi=None, lo_open=False, choices=None):
+    """A documented field with optional bounds (``lo`` <= value <= ``hi``)."""
+    meta = {"doc": doc, "lo": lo, "hi": hi, "lo_open": lo_open, "choices": choices}
+    return field(default=default, metadata=meta)
+
+
+class _Section:
+    """Type and range checks shared by every config section."""
+
+    def __post_init__(self):
+        hints = get_type_hints(type(self))
+        for f in dataclasses.fields(self):
+            name = f"{self._name}.{f.name}"
+            value = getattr(self, f.name)
+            value = _coerce(name, value, hints[f.name])
+            object.__setattr__(self, f.name, value)
+            m = f.metadata
+            if m.get("choices") is not None and value not in m["choices"]:
+                raise ValueError(f"config {name} = {value!r}: must be one of {list(m['choices'])}")
+            if isinstance(value, (int, float)):
+                if not math.isfinite(value):
+                    raise ValueError(f"config {name} = {value!r}: must be finite")
+                lo, hi = m.get("lo"), m.get("hi")
+                if lo is not None and (value < lo or (m.get("lo_open") and value == lo)):
+                    op = ">" if m.get("lo_open") else ">="
+                    raise ValueError(f"config {name} = {value!r}: must be {op} {lo}")
+                if hi is not None and value > hi:
+                    raise ValueError(f"config {name} = {value!r}: must be <= {hi}")
+
+
+def _coerce(name: str, value: Any, typ: type) -> Any:
+    """Check ``value`` against the field type; an int is accepted for a float."""
+    if typ is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"config {name} = {value!r}: expected a number, got {type(value).__name__}")
+        return float(value)
+    if typ is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ValueError(f"config {name} = {value!r}: expected an integer, got {type(value).__name__}")
+        return int(value)
+    if typ is str:
+        if not isinstance(value, str):
+            raise ValueError(f"config {name} = {value!r}: expected a string, got {type(value).__name__}")
+        return value
+    if typ is bool:
+        if not isinstance(value, bool):
+            raise ValueError(f"config {name} = {value!r}: expected true or false, got {type(value).__name__}")
+        return value
+    raise TypeError(f"config field {name} has unsupported type {typ}")  # a bug in this module
+
+
+@dataclass(frozen=True)
+class CPGConfig(_Section):
+    """Coupled Hopf-Kuramoto oscillators, Eqs. (1)-(2), paper Table 1."""
+
+    _name = "cpg"
+    k: float = _f(0.01, "coupling strength k of Eq. (1)", lo=0.0)
+    omega: float = _f(0.3, "angular frequency omega of Eq. (2), rad per time unit", lo=0.0)
+    rho: float = _f(1.0, "radius parameter rho of Eq. (2); limit-cycle amplitude is rho*sqrt(sigma)", lo=0.0, lo_open=True)
+    lam: float = _f(1.0, "convergence rate lambda of Eq. (2)", lo=0.0)
+    sigma: float = _f(1.0, "amplitude parameter sigma of Eq. (2)", lo=0.0, lo_open=True)
+
+
+@dataclass(frozen=True)
+class BodyConfig(_Section):
+    """Spring-mass body, paper Table 2 and MODEL.md section 5-6."""
+
+    _name = "body"
+    mass: float = _f(0.5, "mass m of every cell", lo=0.0, lo_open=True)
+    radius: float = _f(0.5, "cell radius r (drawing only; no collisions in the swim)", lo=0.0, lo_open=True)
+    damping: float = _f(1.0, "dashpot constant d of every spring", lo=0.0)
+    stiffness: float = _f(5.0, "spring strength c", lo=0.0)
+    rest_normal: float = _f(2.0, "normal natural spring length l_n", lo=0.0, lo_open=True)
+    rest_short: float = _f(1.2, "short natural length l_s; a fully contracted muscle has L0*l_s/l_n", lo=0.0, lo_open=True)
+    period_min: float = _f(10.0, "T_min, shortest CPG period (for encoded omega, unused by default)", lo=0.0, lo_open=True)
+    period_max: float = _f(400.0, "T_max, longest CPG period (for encoded omega, unused by default)", lo=0.0, lo_open=True)
+    muscle_reach: float = _f(8.0, "a muscle farther than this from every CPG is passive", lo=0.0)
+    rest_mode: str = _f("stress-free", "'stress-free': rest length = built length; 'normal': passive springs get l_n", choices=REST_MODES)
+
+
+@dataclass(frozen=True)
+class SwimConfig(_Section):
+    """The swim: time span, integrator and water drag, Eqs. (10)-(16)."""
+
+    _name = "swim"
+    t_sim: float = _f(500.0, "simulated time t_sim, time units (paper Table 2)", lo=0.0, lo_open=True)
+    dt: float = _f(0.04, "integrator time step (docs/model.md: convergence study)", lo=0.0, lo_open=True)
+    integrator: str = _f("midpoint", "one of semi-implicit-euler, midpoint (explicit RK2), rk4", choices=INTEGRATORS)
+    drag_t: float = _f(0.001, "tangential drag coefficient lambda_T of Eq. (11)", lo=0.0)
+    drag_n: float = _f(2.5, "normal drag coefficient lambda_N of Eq. (12)", lo=0.0)
+    precision: str = _f("float64", "floating-point type of the OpenCL kernel", choices=PRECISIONS)
+
+    @property
+    def n_steps(self) -> int:
+        """Number of integrator steps, t_sim / dt."""
+        return int(round(self.t_sim / self.dt))
+
+    def __post_init__(self):
+        super().__post_init__()
+        n = self.t_sim / self.dt
+        if abs(n - round(n)) > 1e-6 * max(1.0, n):
+            raise ValueError(f"config swim.t_sim = {self.t_sim} is not a whole number of swim.dt = {self.dt} steps")
+
+
+@dataclass(frozen=True)
+class Config:
+    """The whole configuration; one attribute per concern."""
+
+    cpg: CPGConfig = field(default_factory=CPGConfig)
+    body: BodyConfig = field(default_factory=BodyConfig)
+    swim: SwimConfig = field(default_factory=SwimConfig)
+
+    @classmethod
+    def sections(cls) -> dict[str, type]:
+        hints = get_type_hints(cls)
+        return {f.name: hints[f.name] for f in dataclasses.fields(cls)}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "Config":
+        """Overlay ``{section: {key: value}}`` on the defaults (raises ``ValueError``)."""
+        if not isinstance(data, dict):
+            raise ValueError(f"config must be a table of sections, got {type(data).__name__}")
+        sections = cls.sections()
+        kwargs = {}
+        for sec, values in data.items():
+            if sec not in sections:
+                raise ValueError(f"config: unknown section [{sec}] (known: {', '.join(sections)})")
+            if not isinstance(values, dict):
+                raise ValueError(f"config [{sec}] must be a table, got {type(values).__name__}")
+            known = {f.name for f in dataclasses.fields(sections[sec])}
+            for key in values:
+                if key not in known:
+                    raise ValueError(f"config: unknown key {sec}.{key} (known: {', '.join(sorted(known))})")
+            kwargs[sec] = sections[sec](**values)
+        return cls(**kwargs)
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> "Config":
+        """Read a TOML file; errors name the file."""
+        path = Path(path)
+        try:
+            data = tomllib.loads(path.read_text())
+        except OSError as e:
+            raise ValueError(f"config file {path}: {e.strerror or e}") from None
+        except tomllib.TOMLDecodeError as e:
+            raise ValueError(f"config file {path} is not valid TOML: {e}") from None
+        try:
+            return cls.from_dict(data)
+        except ValueError as e:
+            raise ValueError(f"config file {path}: {e}") from None
+
+    @classmethod
+    def from_toml_text(cls, text: str) -> "Config":
+        return cls.from_dict(tomllib.loads(text))
+
+    def to_dict(self) -> dict:
+        return {name: dataclasses.asdict(getattr(self, name)) for name in self.sections()}
+
+    def to_toml(self, path: str | Path | None = None) -> str:
+        """The config as TOML text; also written to ``path`` when given."""
+        text = tomli_w.dumps(self.to_dict())
+        if path is not None:
+            Path(path).write_text(text)
+        return text
+
+    def replace(self, **sections: dict) -> "Config":
+        """A copy with some fields changed: ``cfg.replace(swim={"dt": 0.01})``."""
+        merged = self.to_dict()
+        for sec, values in sections.items():
+            if sec not in merged:
+                raise ValueError(f"config: unknown section [{sec}]")
+            merged[sec].update(values)
+        return Config.from_dict(merged)
+
+
+def field_docs() -> dict[str, str]:
+    """``{"section.key": description}`` for every field (for docs and --help)."""
+    out = {}
+    for sec, typ in Config.sections().items():
+        for f in dataclasses.fields(typ):
+            out[f"{sec}.{f.name}"] = f.metadata["doc"]
+    return out

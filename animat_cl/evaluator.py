@@ -1,0 +1,263 @@
+"""Swim whole batches of bodies in one OpenCL launch (kernels/swim.cl).
+
+Device choice: the ``device`` argument, else ``PYOPENCL_CTX``, else PoCL's CPU
+device (pip ``pocl-binary-distribution``).  The program is built once per
+``Evaluator``, with the model constants of its ``Config`` compiled in.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .batch import META, Batch, pack
+from .body import Body
+from .config import Config
+
+POCL_PLATFORM = "Portable Computing Language"
+
+# Explicit Runge-Kutta schemes whose stage s+1 is taken at y + A[s+1] dt k_s.
+TABLEAUS = {
+    "midpoint": ((0.0, 0.5, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0), 2),
+    "rk4": ((0.0, 0.5, 0.5, 1.0), (1 / 6, 1 / 3, 1 / 3, 1 / 6), 4),
+}
+# Scratch reals per cell and per CPG (see the layout note in swim.cl).
+SCRATCH = {"semi-implicit-euler": (2, 2), "midpoint": (14, 8), "rk4": (14, 8)}
+
+
+class DeviceError(ValueError):
+    """No usable OpenCL device (unknown name, no PoCL, no fp64, ...)."""
+
+
+def kernel_dir() -> Path:
+    """The folder with swim.cl: inside the installed package, else the repository's."""
+    here = Path(__file__).resolve().parent
+    for cand in (here / "kernels", here.parent / "kernels"):
+        if (cand / "swim.cl").is_file():
+            return cand
+    raise FileNotFoundError("kernels/swim.cl not found next to the animat_cl package")
+
+
+def list_devices():
+    """All OpenCL devices as ``[(label, device)]``, label ``"P:D platform / device"``."""
+    import pyopencl as cl
+
+    out = []
+    try:
+        platforms = cl.get_platforms()
+    except cl.Error:
+        return out
+    for p, plat in enumerate(platforms):
+        for d, dev in enumerate(plat.get_devices()):
+            out.append((f"{p}:{d} {plat.name} / {dev.name}", dev))
+    return out
+
+
+def choose_context(device=None):
+    """An OpenCL context for ``device`` (Device, Context, str or None)."""
+    import pyopencl as cl
+
+    if isinstance(device, cl.Context):
+        return device
+    if isinstance(device, cl.Device):
+        return cl.Context([device])
+    devices = list_devices()
+    if device is None:
+        if os.environ.get("PYOPENCL_CTX"):
+            try:
+                return cl.create_some_context(interactive=False)
+            except Exception as e:  # pyopencl raises several kinds here
+                raise DeviceError(f"PYOPENCL_CTX={os.environ['PYOPENCL_CTX']!r} selects no device: {e}") from None
+        pocl = [dev for label, dev in devices if dev.platform.name == POCL_PLATFORM
+                and dev.type & cl.device_type.CPU]
+        if not pocl:
+            raise DeviceError("no PoCL CPU device found; install it with `pip install pocl-binary-distribution`, "
+                              "or pick a device with --device / PYOPENCL_CTX")
+        return cl.Context([pocl[0]])
+    if not isinstance(device, str):
+        raise DeviceError(f"device must be an OpenCL Device, Context or a string, got {type(device).__name__}")
+    key = device.strip().lower()
+    if key in ("pocl", "cpu"):
+        return choose_context(None) if key == "pocl" else _first(devices, lambda d: d.type & cl.device_type.CPU, device)
+    if key == "gpu":
+        return _first(devices, lambda d: d.type & cl.device_type.GPU, device)
+    for label, dev in devices:
+        index = label.split(" ", 1)[0]
+        if key == index or key in label.lower():
+            return cl.Context([dev])
+    known = "; ".join(label for label, _ in devices) or "none"
+    raise DeviceError(f"unknown OpenCL device {device!r} (available: {known})")
+
+
+def _first(devices, pred, name):
+    import pyopencl as cl
+
+    for _, dev in devices:
+        if pred(dev):
+            return cl.Context([dev])
+    raise DeviceError(f"no OpenCL device of kind {name!r} found")
+
+
+def device_label(ctx) -> str:
+    dev = ctx.devices[0]
+    return f"{dev.platform.name} / {dev.name}"
+
+
+@dataclass
+class SwimResult:
+    """Outcome of one ``evaluate`` call, in the order of the bodies given.
+
+    distance (n,) float64: centre-of-mass displacement over t_sim (NaN if diverged)
+    diverged (n,) bool:    a non-finite state stopped the body
+    steps    (n,) int64:   integrator steps completed
+    seconds  float:        wall time of the launch (upload, run, download)
+    """
+
+    distance: np.ndarray
+    diverged: np.ndarray
+    steps: np.ndarray
+    seconds: float
+
+
+@dataclass
+class Trajectory:
+    """A recorded swim: t (T,), positions (T, n, 2), cpg (T, k, 2) = (u, v); NaN after a divergence."""
+
+    t: np.ndarray
+    positions: np.ndarray
+    cpg: np.ndarray
+    diverged: bool
+
+
+class Evaluator:
+    """Builds kernels/swim.cl for one config and device; swims batches of bodies."""
+
+    def __init__(self, config: Config | None = None, device=None):
+        import pyopencl as cl
+
+        self.config = config or Config()
+        self.context = choose_context(device)
+        self.device = self.context.devices[0]
+        self.device_name = device_label(self.context)
+        self.fp64 = self.config.swim.precision == "float64"
+        if self.fp64 and not self.device.double_fp_config:
+            raise DeviceError(f"device {self.device_name} has no float64 support; use swim.precision = 'float32'")
+        self.real = np.float64 if self.fp64 else np.float32
+        self.queue = cl.CommandQueue(self.context)
+        src = (kernel_dir() / "swim.cl").read_text()
+        self.program = cl.Program(self.context, src).build(options=self.build_options())
+        self.kernel = self.program.swim
+        self.is_cpu = bool(self.device.type & cl.device_type.CPU)
+
+    def build_options(self) -> list[str]:
+        """Compiler options: precision, layout indices and the model constants."""
+        cfg = self.config
+        b, c, w = cfg.body, cfg.cpg, cfg.swim
+        opts = [f"-I{kernel_dir()}"]
+        if self.fp64:
+            opts.append("-DUSE_FP64")
+        if self.device.platform.name == POCL_PLATFORM:
+            opts.append("-DANIMAT_BUILTIN_MATH")
+        opts += [f"-DM_{name.upper()}={i}" for i, name in enumerate(META)] + [f"-DMETA_LEN={len(META)}"]
+        consts = {
+            "STIFF": b.stiffness, "DAMP": b.damping, "SHORTF": b.rest_short / b.rest_normal - 1.0,
+            "INV_MASS": 1.0 / b.mass, "DRAG_T": w.drag_t, "DRAG_N": w.drag_n,
+            "CPG_K": c.k, "OMEGA": c.omega, "LAM_RHO2": c.lam / c.rho**2, "RHO2_SIGMA": c.rho**2 * c.sigma,
+            "INV_AMP": 1.0 / (c.rho * np.sqrt(c.sigma)), "DT": w.dt,
+        }
+        if w.integrator == "semi-implicit-euler":
+            opts.append("-DINTEGRATOR_EULER")
+        else:
+            a, wt, stages = TABLEAUS[w.integrator]
+            consts.update({f"RK_A{i}": a[i] for i in (1, 2, 3)})
+            consts.update({f"RK_B{i}": wt[i] for i in range(4)})
+            opts.append(f"-DN_STAGES={stages}")
+        cell_w, cpg_w = SCRATCH[w.integrator]
+        opts += [f"-DCELL_W={cell_w}", f"-DCPG_W={cpg_w}"]
+        opts += [f"-D{k}={float(v)!r}" for k, v in consts.items()]
+        return opts
+
+    def _run(self, batch: Batch, record_every: int):
+        import pyopencl as cl
+
+        mf = cl.mem_flags
+        real = self.real
+        n_bodies = batch.n_bodies
+        tot = batch.totals
+        cell_w, cpg_w = SCRATCH[self.config.swim.integrator]
+
+        def buf(a, write=False):
+            a = np.ascontiguousarray(a)
+            if a.size == 0:
+                a = np.zeros(1, a.dtype)
+            flags = (mf.READ_WRITE if write else mf.READ_ONLY) | mf.COPY_HOST_PTR
+            return cl.Buffer(self.context, flags, hostbuf=a)
+
+        def scratch(n, dtype=real):
+            return cl.Buffer(self.context, mf.READ_WRITE, size=max(1, n) * np.dtype(dtype).itemsize)
+
+        n_steps = self.config.swim.n_steps
+        n_rec = n_steps // record_every + 1 if record_every > 0 else 0
+        rec_size = n_rec * 2 * (tot["cells"] + tot["cpg"])
+        rec_host = np.full(max(rec_size, 1), np.nan, real)
+        state = buf(batch.state, True)
+        cpg = buf(batch.cpg_state, True)
+        rec = buf(rec_host, True)
+        com = np.zeros(4 * n_bodies, real)
+        status = np.zeros(2 * n_bodies, np.int32)
+        com_d, status_d = scratch(len(com)), scratch(len(status), np.int32)
+        args = [np.int32(n_bodies), np.int32(n_steps), np.int32(record_every), buf(batch.meta),
+                state, cpg, buf(batch.spring_a), buf(batch.spring_b), buf(batch.spring_src),
+                buf(batch.rest), buf(batch.ring_c), buf(batch.ring_p), buf(batch.ring_n),
+                buf(batch.ring_hang), buf(batch.slot_idx), buf(batch.slot_w), buf(batch.link_i),
+                buf(batch.link_j), buf(batch.link_cos), buf(batch.link_sin),
+                scratch(2 * (tot["springs"] + tot["ring"])), scratch(cell_w * tot["cells"]),
+                scratch(cpg_w * tot["cpg"]), scratch(2 * tot["cpg"] + n_bodies), com_d, status_d, rec]
+        local = (1,) if self.is_cpu else None
+        self.kernel(self.queue, (n_bodies,), local, *args)
+        cl.enqueue_copy(self.queue, com, com_d)
+        cl.enqueue_copy(self.queue, status, status_d)
+        if rec_size:
+            cl.enqueue_copy(self.queue, rec_host, rec)
+        self.queue.finish()
+        return com.reshape(n_bodies, 4).astype(np.float64), status.reshape(n_bodies, 2), rec_host
+
+    def evaluate(self, bodies: list[Body]) -> SwimResult:
+        """Swim every body for t_sim in one launch; results in the given order."""
+        bodies = list(bodies)
+        for i, b in enumerate(bodies):
+            if not isinstance(b, Body):
+                raise ValueError(f"evaluate: item {i} is a {type(b).__name__}, not a Body")
+        t0 = time.perf_counter()
+        if not bodies:
+            return SwimResult(np.zeros(0), np.zeros(0, bool), np.zeros(0, np.int64), 0.0)
+        # Largest first, so the last work-groups handed out are the short ones.
+        order = np.argsort([-(b.n_cells + b.n_springs) for b in bodies], kind="stable")
+        batch = pack([bodies[i] for i in order], self.config)
+        com, status, _ = self._run(batch, 0)
+        dist = np.hypot(com[:, 2] - com[:, 0], com[:, 3] - com[:, 1])
+        diverged = status[:, 1] != 0
+        dist[diverged] = np.nan
+        out_d, out_v, out_s = np.empty_like(dist), np.empty(len(order), bool), np.empty(len(order), np.int64)
+        out_d[order], out_v[order], out_s[order] = dist, diverged, status[:, 0]
+        return SwimResult(out_d, out_v, out_s, time.perf_counter() - t0)
+
+    def simulate(self, body: Body, record_every: int = 10) -> Trajectory:
+        """Swim one body, recording every ``record_every`` steps (t = 0 included)."""
+        if not isinstance(body, Body):
+            raise ValueError(f"simulate: expected a Body, got {type(body).__name__}")
+        if not isinstance(record_every, (int, np.integer)) or record_every < 1:
+            raise ValueError(f"simulate: record_every must be a positive integer, got {record_every!r}")
+        batch = pack([body], self.config, record_every)
+        _, status, rec = self._run(batch, int(record_every))
+        n, k = body.n_cells, body.n_cpg
+        T = self.config.swim.n_steps // record_every + 1
+        rec = rec[: T * 2 * (n + k)].astype(np.float64).reshape(T, 2 * (n + k))
+        pos = np.stack([rec[:, :n], rec[:, n:2 * n]], axis=-1) + batch.centre[0]
+        cpg = np.stack([rec[:, 2 * n:2 * n + k], rec[:, 2 * n + k:]], axis=-1)
+        t = np.arange(T) * record_every * self.config.swim.dt
+        return Trajectory(t, pos, cpg, bool(status[0, 1]))

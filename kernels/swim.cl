@@ -1,0 +1,264 @@
+/* The swim of a whole batch of bodies: one work-item per body, the whole time
+ * loop inside (MODEL.md section 6; paper Eqs. 1-2 and 10-16).
+ *
+ * Layout (animat_cl/batch.py): per body, cell state [px | py | vx | vy] at
+ * 4*cell_off, CPG state [u | v] at 2*cpg_off; force scratch [fx | fy], each
+ * s+b long, at 2*(spring_off+ring_off); cell scratch CELL_W*n at
+ * CELL_W*cell_off; CPG scratch CPG_W*k at CPG_W*cpg_off; muscle inputs
+ * [y_u | y_v | -1], 2k+1 long, at 2*cpg_off + body.
+ *
+ * Model constants arrive as -D options (animat_cl/evaluator.py), so the
+ * compiler folds them.  Every loop over cells, springs or ring entries reads
+ * through restrict pointers and writes only its own index, so it vectorises.
+ */
+#include "common.h"
+
+typedef struct {
+    int n, s, b, k, e, D;
+    global const int *restrict sa, *restrict sb, *restrict src;
+    global const real *restrict L0;
+    global const int *restrict rc, *restrict rp, *restrict rn, *restrict rh;
+    global const int *restrict sidx;
+    global const real *restrict sw;
+    global const int *restrict li, *restrict lj;
+    global const real *restrict lcos, *restrict lsin;
+    global real *restrict f;  /* 2*(s+b) force entries */
+    global real *restrict y;  /* 2k+1 muscle inputs */
+} body_t;
+
+/* Muscle inputs y = u / (rho sqrt(sigma)) clipped to [-1, 1]; y[2k] = -1 is
+ * the passive entry (rest length L0). */
+static void muscle_inputs(const body_t *B, global const real *restrict c)
+{
+    for (int i = 0; i < 2 * B->k; ++i)
+        B->y[i] = clip1(c[i] * R(INV_AMP));
+}
+
+/* Cell forces F = springs + dashpots + drag, from positions x = [px | py] and
+ * velocities v = [vx | vy]; F = [Fx | Fy]. */
+static void forces(const body_t *B, global const real *restrict x, global const real *restrict v,
+                   global real *restrict F)
+{
+    const int n = B->n, s = B->s, b = B->b, m = s + b;
+    global const real *restrict px = x, *restrict py = x + n;
+    global const real *restrict vx = v, *restrict vy = v + n;
+    global real *restrict fx = B->f, *restrict fy = B->f + m;
+    global const real *restrict y = B->y;
+
+    /* Springs and dashpots; entry e is the force on cell sa[e]. */
+    for (int e = 0; e < s; ++e) {
+        const int a = B->sa[e], o = B->sb[e];
+        const real dx = px[o] - px[a], dy = py[o] - py[a];
+        const real len = SQRT(dx * dx + dy * dy);
+        const real inv = R(1) / len;
+        /* muscle rest length: L0 at y = -1, L0 * l_s / l_n at y = +1 */
+        const real L = B->L0[e] * (R(1) + R(SHORTF) * R(0.5) * (R(1) + y[B->src[e]]));
+        const real dvx = vx[o] - vx[a], dvy = vy[o] - vy[a];
+        const real fm = R(STIFF) * (len - L) + R(DAMP) * (dvx * dx + dvy * dy) * inv;
+        fx[e] = fm * dx * inv;
+        fy[e] = fm * dy * inv;
+    }
+    /* Quadratic drag on each ring entry, Eqs. (10)-(16). */
+    for (int r = 0; r < b; ++r) {
+        const int c = B->rc[r], p = B->rp[r], q = B->rn[r];
+        real tx = px[p] - px[q], ty = py[p] - py[q];              /* Eq. (13) */
+        const real hx = py[c] - py[p], hy = px[p] - px[c];        /* hanging cell: perpendicular to its spring */
+        const int h = B->rh[r];
+        tx = h ? hx : tx;
+        ty = h ? hy : ty;
+        const real inv = R(1) / SQRT(tx * tx + ty * ty);
+        tx *= inv;
+        ty *= inv;
+        const real nx = -ty, ny = tx;                             /* Eq. (14) */
+        const real vt = tx * vx[c] + ty * vy[c];                  /* Eq. (16) */
+        const real vn = nx * vx[c] + ny * vy[c];                  /* Eq. (15) */
+        const real ft = -R(DRAG_T) * vt * FABS(vt);               /* Eq. (11) */
+        const real fn = -R(DRAG_N) * vn * FABS(vn);               /* Eq. (12) */
+        fx[s + r] = ft * tx + fn * nx;
+        fy[s + r] = ft * ty + fn * ny;
+    }
+    /* Gather the entries of each cell, slot by slot. */
+    global real *restrict Fx = F, *restrict Fy = F + n;
+    for (int i = 0; i < n; ++i) {
+        Fx[i] = R(0);
+        Fy[i] = R(0);
+    }
+    for (int d = 0; d < B->D; ++d) {
+        global const int *restrict idx = B->sidx + d * n;
+        global const real *restrict w = B->sw + d * n;
+        for (int i = 0; i < n; ++i) {
+            Fx[i] += w[i] * fx[idx[i]];
+            Fy[i] += w[i] * fy[idx[i]];
+        }
+    }
+}
+
+/* Right side of Eq. (1) for c = [u | v]; g = [du | dv]. All rho_i equal, so
+ * rho_i / rho_j = 1. */
+static void cpg_rhs(const body_t *B, global const real *restrict c, global real *restrict g)
+{
+    const int k = B->k;
+    for (int i = 0; i < k; ++i) {
+        const real u = c[i], v = c[k + i];
+        const real q = R(LAM_RHO2) * (u * u + v * v - R(RHO2_SIGMA));   /* Eq. (2) */
+        g[i] = -q * u - R(OMEGA) * v;
+        g[k + i] = R(OMEGA) * u - q * v;
+    }
+    for (int l = 0; l < B->e; ++l) {
+        const int i = B->li[l], j = B->lj[l];
+        const real uj = c[j], vj = c[k + j];
+        const real ru = B->lcos[l] * uj - B->lsin[l] * vj;              /* R(phi_ij) x_j */
+        const real rv = B->lsin[l] * uj + B->lcos[l] * vj;
+        g[i] -= R(CPG_K) * (c[i] - ru);
+        g[k + i] -= R(CPG_K) * (c[k + i] - rv);
+    }
+}
+
+static real centre_x(global const real *restrict px, int n)
+{
+    real acc = R(0);
+    for (int i = 0; i < n; ++i)
+        acc += px[i];
+    return acc / (real)n;
+}
+
+static void record(global real *restrict rec, global const real *restrict x, global const real *restrict c,
+                   int n, int k)
+{
+    for (int i = 0; i < 2 * n; ++i)
+        rec[i] = x[i];
+    for (int i = 0; i < 2 * k; ++i)
+        rec[2 * n + i] = c[i];
+}
+
+__kernel void swim(const int n_bodies, const int n_steps, const int record_every,
+                   global const int *restrict meta,
+                   global real *restrict state, global real *restrict cpg,
+                   global const int *restrict sa, global const int *restrict sb,
+                   global const int *restrict src, global const real *restrict L0,
+                   global const int *restrict rc, global const int *restrict rp,
+                   global const int *restrict rn, global const int *restrict rh,
+                   global const int *restrict sidx, global const real *restrict sw,
+                   global const int *restrict li, global const int *restrict lj,
+                   global const real *restrict lcos, global const real *restrict lsin,
+                   global real *restrict fscr, global real *restrict cscr,
+                   global real *restrict gscr, global real *restrict yscr,
+                   global real *restrict com, global int *restrict status,
+                   global real *restrict rec)
+{
+    const int id = get_global_id(0);
+    if (id >= n_bodies)
+        return;
+    global const int *m = meta + id * META_LEN;
+    const int co = m[M_CELL_OFF], so = m[M_SPRING_OFF], ro = m[M_RING_OFF];
+    const int ko = m[M_CPG_OFF], lo = m[M_LINK_OFF];
+    body_t B;
+    B.n = m[M_N_CELLS];
+    B.s = m[M_N_SPRINGS];
+    B.b = m[M_N_RING];
+    B.k = m[M_N_CPG];
+    B.e = m[M_N_LINKS];
+    B.D = m[M_N_SLOTS];
+    B.sa = sa + so;
+    B.sb = sb + so;
+    B.src = src + so;
+    B.L0 = L0 + so;
+    B.rc = rc + ro;
+    B.rp = rp + ro;
+    B.rn = rn + ro;
+    B.rh = rh + ro;
+    B.sidx = sidx + m[M_SLOT_OFF];
+    B.sw = sw + m[M_SLOT_OFF];
+    B.li = li + lo;
+    B.lj = lj + lo;
+    B.lcos = lcos + lo;
+    B.lsin = lsin + lo;
+    B.f = fscr + 2 * (so + ro);
+    B.y = yscr + 2 * ko + id;
+    const int n = B.n, k = B.k;
+
+    global real *restrict x = state + 4 * co;  /* [px | py] */
+    global real *restrict v = x + 2 * n;       /* [vx | vy] */
+    global real *restrict c = cpg + 2 * ko;    /* [u | v] */
+    global real *restrict F = cscr + CELL_W * co;
+    global real *restrict g = gscr + CPG_W * ko;
+    global real *restrict rbuf = rec + m[M_REC_OFF];
+    B.y[2 * k] = R(-1);
+
+    com[4 * id + 0] = centre_x(x, n);
+    com[4 * id + 1] = centre_x(x + n, n);
+    int bad = 0, step = 0;
+    for (; step < n_steps && !bad; ++step) {
+        if (record_every > 0 && step % record_every == 0)
+            record(rbuf + (step / record_every) * 2 * (n + k), x, c, n, k);
+#ifdef INTEGRATOR_EULER
+        /* Semi-implicit Euler, in the order fixed by MODEL.md section 6. */
+        muscle_inputs(&B, c);
+        forces(&B, x, v, F);
+        cpg_rhs(&B, c, g);
+        for (int i = 0; i < 2 * n; ++i) {
+            const real vi = v[i] + R(DT) * F[i] * R(INV_MASS);
+            const real xi = x[i] + R(DT) * vi;
+            v[i] = vi;
+            x[i] = xi;
+            bad |= !(FABS(xi) <= REAL_MAX) | !(FABS(vi) <= REAL_MAX);
+        }
+        for (int i = 0; i < 2 * k; ++i) {
+            c[i] += R(DT) * g[i];
+            bad |= !(FABS(c[i]) <= REAL_MAX);
+        }
+#else
+        /* Explicit Runge-Kutta whose stage s+1 is evaluated at y + A[s+1] dt k_s
+         * (midpoint, classic RK4); y += dt * sum_s W[s] k_s.  Stage states
+         * ping-pong between two buffers so no loop reads what it writes. */
+        const real A[4] = {R(0), R(RK_A1), R(RK_A2), R(RK_A3)};
+        const real W[4] = {R(RK_B0), R(RK_B1), R(RK_B2), R(RK_B3)};
+        global real *restrict acx = F + 2 * n;   /* running sum of W k: [x | v] */
+        global real *restrict acc_c = g + 2 * k;
+        for (int st = 0; st < N_STAGES; ++st) {
+            global const real *restrict xin = st == 0 ? x : acx + 4 * n * (2 - (st & 1));
+            global const real *restrict vin = xin + 2 * n;
+            global const real *restrict cin = st == 0 ? c : acc_c + 2 * k * (2 - (st & 1));
+            global real *restrict xout = acx + 4 * n * (1 + (st & 1));
+            global real *restrict vout = xout + 2 * n;
+            global real *restrict cout = acc_c + 2 * k * (1 + (st & 1));
+            muscle_inputs(&B, cin);
+            forces(&B, xin, vin, F);
+            cpg_rhs(&B, cin, g);
+            const real w = W[st];
+            if (st + 1 < N_STAGES) {
+                const real h = R(DT) * A[st + 1];
+                for (int i = 0; i < 2 * n; ++i) {
+                    const real kx = vin[i], kv = F[i] * R(INV_MASS);
+                    acx[i] = (st ? acx[i] : R(0)) + w * kx;
+                    acx[2 * n + i] = (st ? acx[2 * n + i] : R(0)) + w * kv;
+                    xout[i] = x[i] + h * kx;
+                    vout[i] = v[i] + h * kv;
+                }
+                for (int i = 0; i < 2 * k; ++i) {
+                    acc_c[i] = (st ? acc_c[i] : R(0)) + w * g[i];
+                    cout[i] = c[i] + h * g[i];
+                }
+            } else {
+                for (int i = 0; i < 2 * n; ++i) {
+                    const real xi = x[i] + R(DT) * ((st ? acx[i] : R(0)) + w * vin[i]);
+                    const real vi = v[i] + R(DT) * ((st ? acx[2 * n + i] : R(0)) + w * F[i] * R(INV_MASS));
+                    x[i] = xi;
+                    v[i] = vi;
+                    bad |= !(FABS(xi) <= REAL_MAX) | !(FABS(vi) <= REAL_MAX);
+                }
+                for (int i = 0; i < 2 * k; ++i) {
+                    c[i] += R(DT) * ((st ? acc_c[i] : R(0)) + w * g[i]);
+                    bad |= !(FABS(c[i]) <= REAL_MAX);
+                }
+            }
+        }
+#endif
+    }
+    if (!bad && record_every > 0 && step % record_every == 0)
+        record(rbuf + (step / record_every) * 2 * (n + k), x, c, n, k);
+    com[4 * id + 2] = centre_x(x, n);
+    com[4 * id + 3] = centre_x(x + n, n);
+    status[2 * id + 0] = step;
+    status[2 * id + 1] = bad;
+}
