@@ -187,7 +187,7 @@ class Evaluator:
         mf = cl.mem_flags
         real = self.real
         n_bodies = batch.n_bodies
-        tot = batch.totals
+        n_cells, n_cpg = batch.total("n_cells"), batch.total("n_cpg")
         cell_w, cpg_w = SCRATCH[self.config.swim.integrator]
 
         def buf(a, write=False):
@@ -202,7 +202,7 @@ class Evaluator:
 
         n_steps = self.config.swim.n_steps
         n_rec = n_steps // record_every + 1 if record_every > 0 else 0
-        rec_size = n_rec * 2 * (tot["cells"] + tot["cpg"])
+        rec_size = n_rec * 2 * (n_cells + n_cpg)
         rec_host = np.full(max(rec_size, 1), np.nan, real)
         state = buf(batch.state, True)
         cpg = buf(batch.cpg_state, True)
@@ -211,12 +211,11 @@ class Evaluator:
         status = np.zeros(2 * n_bodies, np.int32)
         com_d, status_d = scratch(len(com)), scratch(len(status), np.int32)
         args = [np.int32(n_bodies), np.int32(n_steps), np.int32(record_every), buf(batch.meta),
-                state, cpg, buf(batch.spring_a), buf(batch.spring_b), buf(batch.spring_src),
-                buf(batch.rest), buf(batch.ring_c), buf(batch.ring_p), buf(batch.ring_n),
-                buf(batch.ring_hang), buf(batch.slot_idx), buf(batch.slot_w), buf(batch.link_i),
-                buf(batch.link_j), buf(batch.link_cos), buf(batch.link_sin),
-                scratch(2 * (tot["springs"] + tot["ring"])), scratch(cell_w * tot["cells"]),
-                scratch(cpg_w * tot["cpg"]), scratch(2 * tot["cpg"] + n_bodies), com_d, status_d, rec]
+                state, cpg, buf(batch.partner), buf(batch.src), buf(batch.rest), buf(batch.out_len),
+                buf(batch.in_idx), buf(batch.ring_c), buf(batch.ring_p), buf(batch.ring_n),
+                buf(batch.ring_hang), buf(batch.link_i), buf(batch.link_j), buf(batch.link_cos),
+                buf(batch.link_sin), scratch(2 * batch.fs_size), scratch(cell_w * n_cells),
+                scratch(cpg_w * n_cpg), scratch(2 * n_cpg + n_bodies), com_d, status_d, rec]
         local = (1,) if self.is_cpu else None
         self.kernel(self.queue, (n_bodies,), local, *args)
         cl.enqueue_copy(self.queue, com, com_d)
@@ -257,7 +256,10 @@ class Evaluator:
         n, k = body.n_cells, body.n_cpg
         T = self.config.swim.n_steps // record_every + 1
         rec = rec[: T * 2 * (n + k)].astype(np.float64).reshape(T, 2 * (n + k))
-        pos = np.stack([rec[:, :n], rec[:, n:2 * n]], axis=-1) + batch.centre[0]
+        pos = np.empty((T, n, 2))
+        pos[:, batch.order[0], 0] = rec[:, :n]  # back to the body's own cell numbering
+        pos[:, batch.order[0], 1] = rec[:, n:2 * n]
+        pos += batch.centre[0]
         cpg = np.stack([rec[:, 2 * n:2 * n + k], rec[:, 2 * n + k:]], axis=-1)
         t = np.arange(T) * record_every * self.config.swim.dt
         return Trajectory(t, pos, cpg, bool(status[0, 1]))

@@ -14,15 +14,14 @@
 #include "common.h"
 
 typedef struct {
-    int n, s, b, k, e, D;
-    global const int *restrict sa, *restrict sb, *restrict src;
+    int n, b, k, e, Do, Di, m;
+    global const int *restrict partner, *restrict src, *restrict out_len;
     global const real *restrict L0;
+    global const int *restrict in_idx;
     global const int *restrict rc, *restrict rp, *restrict rn, *restrict rh;
-    global const int *restrict sidx;
-    global const real *restrict sw;
     global const int *restrict li, *restrict lj;
     global const real *restrict lcos, *restrict lsin;
-    global real *restrict f;  /* 2*(s+b) force entries */
+    global real *restrict f;  /* force scratch [fx | fy], m = Do*n + b + 1 each */
     global real *restrict y;  /* 2k+1 muscle inputs */
 } body_t;
 
@@ -39,26 +38,44 @@ static void muscle_inputs(const body_t *B, global const real *restrict c)
 static void forces(const body_t *B, global const real *restrict x, global const real *restrict v,
                    global real *restrict F)
 {
-    const int n = B->n, s = B->s, b = B->b, m = s + b;
+    const int n = B->n, b = B->b, m = B->m;
     global const real *restrict px = x, *restrict py = x + n;
     global const real *restrict vx = v, *restrict vy = v + n;
     global real *restrict fx = B->f, *restrict fy = B->f + m;
+    global real *restrict Fx = F, *restrict Fy = F + n;
     global const real *restrict y = B->y;
 
-    /* Springs and dashpots; entry e is the force on cell sa[e]. */
-    for (int e = 0; e < s; ++e) {
-        const int a = B->sa[e], o = B->sb[e];
-        const real dx = px[o] - px[a], dy = py[o] - py[a];
-        const real len = SQRT(dx * dx + dy * dy);
-        const real inv = R(1) / len;
-        /* muscle rest length: L0 at y = -1, L0 * l_s / l_n at y = +1 */
-        const real L = B->L0[e] * (R(1) + R(SHORTF) * R(0.5) * (R(1) + y[B->src[e]]));
-        const real dvx = vx[o] - vx[a], dvy = vy[o] - vy[a];
-        const real fm = R(STIFF) * (len - L) + R(DAMP) * (dvx * dx + dvy * dy) * inv;
-        fx[e] = fm * dx * inv;
-        fy[e] = fm * dy * inv;
+    for (int i = 0; i < n; ++i) {
+        Fx[i] = R(0);
+        Fy[i] = R(0);
     }
-    /* Quadratic drag on each ring entry, Eqs. (10)-(16). */
+    /* Springs and dashpots, slot by slot; cell i owns slot (d, i) for
+     * i < out_len[d] and keeps the force, its partner gets the reaction. */
+    for (int d = 0; d < B->Do; ++d) {
+        const int nd = B->out_len[d];
+        global const int *restrict P = B->partner + d * n;
+        global const int *restrict S = B->src + d * n;
+        global const real *restrict L0 = B->L0 + d * n;
+        global real *restrict gx = fx + d * n, *restrict gy = fy + d * n;
+        for (int i = 0; i < nd; ++i) {
+            const int o = P[i];
+            const real dx = px[o] - px[i], dy = py[o] - py[i];
+            const real len = SQRT(dx * dx + dy * dy);
+            const real inv = R(1) / len;
+            /* muscle rest length: L0 at y = -1, L0 * l_s / l_n at y = +1 */
+            const real L = L0[i] * (R(1) + R(SHORTF) * R(0.5) * (R(1) + y[S[i]]));
+            const real dvx = vx[o] - vx[i], dvy = vy[o] - vy[i];
+            const real fm = R(STIFF) * (len - L) + R(DAMP) * (dvx * dx + dvy * dy) * inv;
+            const real ex = fm * dx * inv, ey = fm * dy * inv;
+            Fx[i] += ex;
+            Fy[i] += ey;
+            gx[i] = ex;
+            gy[i] = ey;
+        }
+    }
+    /* Quadratic drag on each ring entry, Eqs. (10)-(16), stored negated:
+     * every entry of the in-table is subtracted. */
+    global real *restrict qx = fx + (m - 1 - b), *restrict qy = fy + (m - 1 - b);
     for (int r = 0; r < b; ++r) {
         const int c = B->rc[r], p = B->rp[r], q = B->rn[r];
         real tx = px[p] - px[q], ty = py[p] - py[q];              /* Eq. (13) */
@@ -74,21 +91,15 @@ static void forces(const body_t *B, global const real *restrict x, global const 
         const real vn = nx * vx[c] + ny * vy[c];                  /* Eq. (15) */
         const real ft = -R(DRAG_T) * vt * FABS(vt);               /* Eq. (11) */
         const real fn = -R(DRAG_N) * vn * FABS(vn);               /* Eq. (12) */
-        fx[s + r] = ft * tx + fn * nx;
-        fy[s + r] = ft * ty + fn * ny;
+        qx[r] = -(ft * tx + fn * nx);
+        qy[r] = -(ft * ty + fn * ny);
     }
-    /* Gather the entries of each cell, slot by slot. */
-    global real *restrict Fx = F, *restrict Fy = F + n;
-    for (int i = 0; i < n; ++i) {
-        Fx[i] = R(0);
-        Fy[i] = R(0);
-    }
-    for (int d = 0; d < B->D; ++d) {
-        global const int *restrict idx = B->sidx + d * n;
-        global const real *restrict w = B->sw + d * n;
+    /* Reactions and drag, gathered slot by slot. */
+    for (int d = 0; d < B->Di; ++d) {
+        global const int *restrict idx = B->in_idx + d * n;
         for (int i = 0; i < n; ++i) {
-            Fx[i] += w[i] * fx[idx[i]];
-            Fy[i] += w[i] * fy[idx[i]];
+            Fx[i] -= fx[idx[i]];
+            Fy[i] -= fy[idx[i]];
         }
     }
 }
@@ -134,11 +145,11 @@ static void record(global real *restrict rec, global const real *restrict x, glo
 __kernel void swim(const int n_bodies, const int n_steps, const int record_every,
                    global const int *restrict meta,
                    global real *restrict state, global real *restrict cpg,
-                   global const int *restrict sa, global const int *restrict sb,
-                   global const int *restrict src, global const real *restrict L0,
+                   global const int *restrict partner, global const int *restrict src,
+                   global const real *restrict L0, global const int *restrict out_len,
+                   global const int *restrict in_idx,
                    global const int *restrict rc, global const int *restrict rp,
                    global const int *restrict rn, global const int *restrict rh,
-                   global const int *restrict sidx, global const real *restrict sw,
                    global const int *restrict li, global const int *restrict lj,
                    global const real *restrict lcos, global const real *restrict lsin,
                    global real *restrict fscr, global real *restrict cscr,
@@ -150,31 +161,33 @@ __kernel void swim(const int n_bodies, const int n_steps, const int record_every
     if (id >= n_bodies)
         return;
     global const int *m = meta + id * META_LEN;
-    const int co = m[M_CELL_OFF], so = m[M_SPRING_OFF], ro = m[M_RING_OFF];
-    const int ko = m[M_CPG_OFF], lo = m[M_LINK_OFF];
+    const int co = m[M_CELL_OFF], ro = m[M_RING_OFF], ko = m[M_CPG_OFF], lo = m[M_LINK_OFF];
+    const int oo = m[M_OUT_OFF];
     body_t B;
     B.n = m[M_N_CELLS];
-    B.s = m[M_N_SPRINGS];
     B.b = m[M_N_RING];
     B.k = m[M_N_CPG];
     B.e = m[M_N_LINKS];
-    B.D = m[M_N_SLOTS];
-    B.sa = sa + so;
-    B.sb = sb + so;
-    B.src = src + so;
-    B.L0 = L0 + so;
+    B.Do = m[M_N_OUT];
+    B.Di = m[M_N_IN];
+    B.m = B.Do * B.n + B.b + 1;
+    B.partner = partner + oo;
+    B.src = src + oo;
+    B.L0 = L0 + oo;
+    B.out_len = out_len + m[M_OUTLEN_OFF];
+    B.in_idx = in_idx + m[M_IN_OFF];
     B.rc = rc + ro;
     B.rp = rp + ro;
     B.rn = rn + ro;
     B.rh = rh + ro;
-    B.sidx = sidx + m[M_SLOT_OFF];
-    B.sw = sw + m[M_SLOT_OFF];
     B.li = li + lo;
     B.lj = lj + lo;
     B.lcos = lcos + lo;
     B.lsin = lsin + lo;
-    B.f = fscr + 2 * (so + ro);
+    B.f = fscr + 2 * m[M_FS_OFF];
     B.y = yscr + 2 * ko + id;
+    B.f[B.m - 1] = R(0);       /* the in-table's padding entry */
+    B.f[2 * B.m - 1] = R(0);
     const int n = B.n, k = B.k;
 
     global real *restrict x = state + 4 * co;  /* [px | py] */
@@ -210,7 +223,9 @@ __kernel void swim(const int n_bodies, const int n_steps, const int record_every
 #else
         /* Explicit Runge-Kutta whose stage s+1 is evaluated at y + A[s+1] dt k_s
          * (midpoint, classic RK4); y += dt * sum_s W[s] k_s.  Stage states
-         * ping-pong between two buffers so no loop reads what it writes. */
+         * ping-pong between two buffers so no loop reads what it writes.
+         * One call site of forces() for all stages: a version with the two
+         * midpoint stages written out was 1.6x slower on PoCL 3.0. */
         const real A[4] = {R(0), R(RK_A1), R(RK_A2), R(RK_A3)};
         const real W[4] = {R(RK_B0), R(RK_B1), R(RK_B2), R(RK_B3)};
         global real *restrict acx = F + 2 * n;   /* running sum of W k: [x | v] */
