@@ -114,8 +114,9 @@ class SwimConfig(_Section):
 
     _name = "swim"
     t_sim: float = _f(500.0, "simulated time t_sim, time units (paper Table 2)", lo=0.0, lo_open=True)
-    dt: float = _f(0.04, "integrator time step (docs/model.md: convergence study)", lo=0.0, lo_open=True)
-    integrator: str = _f("midpoint", "one of semi-implicit-euler, midpoint (explicit RK2), rk4", choices=INTEGRATORS)
+    dt: float = _f(0.08, "integrator time step, time units (docs/model.md: convergence study)", lo=0.0, lo_open=True)
+    integrator: str = _f("rk4", "semi-implicit-euler (MODEL.md step order), midpoint (explicit RK2) or rk4 (classic)",
+                         choices=INTEGRATORS)
     drag_t: float = _f(0.001, "tangential drag coefficient lambda_T of Eq. (11)", lo=0.0)
     drag_n: float = _f(2.5, "normal drag coefficient lambda_N of Eq. (12)", lo=0.0)
     precision: str = _f("float64", "floating-point type of the OpenCL kernel", choices=PRECISIONS)
