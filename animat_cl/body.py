@@ -33,6 +33,8 @@ def _reals(name, a, shape):
         a = np.array(a, dtype=np.float64)
     except (TypeError, ValueError):
         raise ValueError(f"Body.{name}: expected numbers of shape {shape}") from None
+    if a.size == 0 and 0 in shape:
+        a = a.reshape(shape)
     if a.shape != shape:
         raise ValueError(f"Body.{name}: expected shape {shape}, got {a.shape}")
     if not np.all(np.isfinite(a)):

@@ -66,12 +66,12 @@ def choose_context(device=None):
     if isinstance(device, cl.Device):
         return cl.Context([device])
     devices = list_devices()
-    if device is None:
-        if os.environ.get("PYOPENCL_CTX"):
-            try:
-                return cl.create_some_context(interactive=False)
-            except Exception as e:  # pyopencl raises several kinds here
-                raise DeviceError(f"PYOPENCL_CTX={os.environ['PYOPENCL_CTX']!r} selects no device: {e}") from None
+    if device is None and os.environ.get("PYOPENCL_CTX"):
+        try:
+            return cl.create_some_context(interactive=False)
+        except Exception as e:  # pyopencl raises several kinds here
+            raise DeviceError(f"PYOPENCL_CTX={os.environ['PYOPENCL_CTX']!r} selects no device: {e}") from None
+    if device is None or (isinstance(device, str) and device.strip().lower() == "pocl"):
         pocl = [dev for label, dev in devices if dev.platform.name == POCL_PLATFORM
                 and dev.type & cl.device_type.CPU]
         if not pocl:
@@ -81,8 +81,8 @@ def choose_context(device=None):
     if not isinstance(device, str):
         raise DeviceError(f"device must be an OpenCL Device, Context or a string, got {type(device).__name__}")
     key = device.strip().lower()
-    if key in ("pocl", "cpu"):
-        return choose_context(None) if key == "pocl" else _first(devices, lambda d: d.type & cl.device_type.CPU, device)
+    if key == "cpu":
+        return _first(devices, lambda d: d.type & cl.device_type.CPU, device)
     if key == "gpu":
         return _first(devices, lambda d: d.type & cl.device_type.GPU, device)
     for label, dev in devices:

@@ -1,0 +1,91 @@
+"""Body builders and small helpers shared by the tests (imported by conftest)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from animat_cl import Body
+
+
+def config_with(base=None, **sections):
+    """``Config`` with some fields changed: ``config_with(swim={"dt": 0.02})``."""
+    from animat_cl import Config
+
+    base = base or Config()
+    return base.replace(**sections) if sections else base
+
+
+def hanging_body() -> Body:
+    """A triangle 0-1-2 with a tail cell 3 hanging on the single spring (1, 3).
+
+    Counter-clockwise outer walk: 0 -> 1 -> 3 -> 1 -> 2, so ring entry 2 (cell
+    3) has the same cell (1) before and after it: its tangent must be
+    perpendicular to the spring.  Cell 1 appears twice.
+    """
+    pos = [[0.0, 0.0], [2.0, 0.0], [1.0, 1.7], [4.0, 0.3]]
+    springs = [[0, 1], [1, 2], [2, 0], [1, 3]]
+    return Body.from_arrays(pos, springs, [0, 1, 3, 1, 2], [0], [], cpg_state0=[[1.0, 0.0]],
+                            muscle_cpg=[-1, 0, -1, 0], muscle_neuron=[0, 1, 0, 0])
+
+
+def bowtie_body() -> Body:
+    """Two triangles sharing cell 0 (a pinch): cell 0 is twice in the ring, not hanging."""
+    pos = [[0.0, 0.0], [-2.0, -1.0], [-2.0, 1.2], [2.0, -1.0], [2.1, 1.0]]
+    springs = [[0, 1], [1, 2], [2, 0], [0, 3], [3, 4], [4, 0]]
+    return Body.from_arrays(pos, springs, [1, 0, 3, 4, 0, 2], [1, 4], [[0, 1], [1, 0]],
+                            cpg_phase=[0.4, -0.4], cpg_state0=[[1.0, 0.0], [0.0, 1.0]],
+                            muscle_cpg=[0, -1, 0, 1, -1, 1], muscle_neuron=[0, 0, 1, 1, 0, 0])
+
+
+def hub_body(n_spokes: int = 96, seed: int = 0) -> Body:
+    """A jittered wheel: one hub cell with ``n_spokes`` muscle spokes to a rim.
+
+    The hub's degree makes its fastest mode (and its dashpots) far stiffer than
+    in a lattice body: an explicit step that is stable for a blob blows this up
+    (semi-implicit Euler at dt = 0.02 diverges for 96 spokes, is fine for 64).
+    The jitter breaks the symmetry so the unstable mode is excited by the
+    dynamics, not by round-off, and the divergence step is reproducible.
+    """
+    rng = np.random.default_rng(seed)
+    ang = (np.arange(n_spokes) + rng.uniform(-0.2, 0.2, n_spokes)) * 2 * np.pi / n_spokes
+    rr = 2.0 * rng.uniform(0.9, 1.1, n_spokes)
+    pos = np.vstack([[0.3, -0.2], np.column_stack([rr * np.cos(ang), rr * np.sin(ang)])])
+    rim = np.arange(1, n_spokes + 1)
+    springs = np.vstack([np.column_stack([np.zeros(n_spokes, int), rim]),
+                         np.column_stack([rim, np.roll(rim, -1)])])
+    return Body.from_arrays(pos, springs, rim, [0], [],
+                            muscle_cpg=[0] * n_spokes + [-1] * n_spokes,
+                            muscle_neuron=[0] * n_spokes + [1] * n_spokes)
+
+
+def rest_body_345() -> Body:
+    """A 4 x 3 rectangle with both diagonals: every coordinate, centre and
+    spring length (3, 4, 5) is exact in binary, so a body at rest must stay
+    at rest bit for bit (no round-off source at all)."""
+    pos = [[0.0, 0.0], [4.0, 0.0], [4.0, 3.0], [0.0, 3.0]]
+    springs = [[0, 1], [1, 2], [2, 3], [3, 0], [0, 2], [1, 3]]
+    return Body.from_arrays(pos, springs, [0, 1, 2, 3], [0, 2], [[0, 1]],
+                            cpg_state0=[[0.3, 0.0], [0.0, 1.0]])
+
+
+def mirrored(body: Body) -> Body:
+    """x -> -x; the ring reversed so it stays counter-clockwise; CPGs and neurons kept."""
+    return Body.from_arrays(body.positions * [-1.0, 1.0], body.springs, body.ring[::-1], body.cpg_cells,
+                            body.cpg_links, body.cpg_phase, body.cpg_state0, body.muscle_cpg,
+                            body.muscle_neuron, body.rest_lengths)
+
+
+def with_positions(body: Body, positions) -> Body:
+    """The same body (topology, CPGs, muscles) at other positions, stress-free there."""
+    return Body.from_arrays(positions, body.springs, body.ring, body.cpg_cells, body.cpg_links,
+                            body.cpg_phase, body.cpg_state0, body.muscle_cpg, body.muscle_neuron)
+
+
+def passive(body: Body) -> Body:
+    """The same body with every muscle switched off (CPGs still oscillate)."""
+    return Body.from_arrays(body.positions, body.springs, body.ring, body.cpg_cells, body.cpg_links,
+                            body.cpg_phase, body.cpg_state0, None, None, body.rest_lengths)
+
+
+def body_size(body: Body) -> float:
+    return float(np.ptp(body.positions, axis=0).max())
