@@ -106,6 +106,7 @@ class BodyConfig(_Section):
     period_max: float = _f(400.0, "T_max, longest CPG period (for encoded omega, unused by default)", lo=0.0, lo_open=True)
     muscle_reach: float = _f(8.0, "a muscle farther than this from every CPG is passive", lo=0.0)
     rest_mode: str = _f("stress-free", "'stress-free': rest length = built length; 'normal': passive springs get l_n", choices=REST_MODES)
+    spring_cutoff: float = _f(1.75, "keep Delaunay edges no longer than this multiple of the median edge (MODEL.md 5)", lo=1.0)
 
 
 @dataclass(frozen=True)
@@ -134,12 +135,76 @@ class SwimConfig(_Section):
 
 
 @dataclass(frozen=True)
+class GenomeConfig(_Section):
+    """Random genomes, MODEL.md section 2 (paper Table 3: 50 RUs and 50 SUs)."""
+
+    _name = "genome"
+    n_ru: int = _f(50, "regulatory units in a random genome", lo=0)
+    n_su: int = _f(50, "structural units in a random genome", lo=0)
+    weight_tf: float = _f(0.3, "relative weight of TF among random SU kinds", lo=0.0)
+    weight_div: float = _f(0.2, "relative weight of DIV", lo=0.0)
+    weight_die: float = _f(0.05, "relative weight of DIE", lo=0.0)
+    weight_neuron: float = _f(0.1, "relative weight of NEURON", lo=0.0)
+    weight_other: float = _f(0.35, "relative weight of OTHER (does nothing)", lo=0.0)
+    min_units: int = _f(2, "deletion never shrinks a genome below this many units", lo=0)
+
+
+@dataclass(frozen=True)
+class GRNConfig(_Section):
+    """Gene regulation, Eqs. (3)-(8)."""
+
+    _name = "grn"
+    epsilon: float = _f(0.2, "binding window epsilon of Eq. (3)", lo=0.0)
+    expression_gain: float = _f(100.0, "factor of Eq. (7)", lo=0.0, lo_open=True)
+    production_slope: float = _f(20.0, "factor in the sigmoid of Eq. (8)", lo=0.0)
+    sign_threshold: float = _f(0.5, "an RU is activating when s >= this, repressive otherwise (2s-1 read as +-1)", lo=0.0, hi=1.0)
+
+
+@dataclass(frozen=True)
+class DevConfig(_Section):
+    """Development on the 100 x 80 grid, MODEL.md section 4."""
+
+    _name = "dev"
+    width: int = _f(100, "grid points along x (one per unit length)", lo=3)
+    height: int = _f(80, "grid points along y", lo=3)
+    steps: int = _f(9, "developmental steps", lo=0)
+    max_cells: int = _f(700, "cell cap; further divisions of a step are dropped (paper: 700)", lo=1)
+    cell_radius: float = _f(1.0, "developmental cell radius r_dev (neighbours settle about 1.9 apart)", lo=0.0, lo_open=True)
+    maternal_x_affinity: float = _f(0.25, "affinity of the maternal gradient m_x = x / width", lo=0.0, hi=1.0)
+    maternal_y_affinity: float = _f(0.75, "affinity of the maternal gradient m_y = y / height", lo=0.0, hi=1.0)
+    relax_substeps: int = _f(5, "overdamped relaxation substeps per developmental step", lo=0)
+    relax_rate: float = _f(0.2, "relaxation step x += rate * F (0.2 is at the stability limit)", lo=0.0)
+    repulsion: float = _f(1.0, "repulsion strength: repulsion * (2 r_dev - d) for d < 2 r_dev", lo=0.0)
+    attraction: float = _f(0.2, "attraction strength: attraction * q exp(-q), q = (d - 2 r_dev) / attraction_scale", lo=0.0)
+    attraction_scale: float = _f(0.5, "length scale of the attraction", lo=0.0, lo_open=True)
+    interaction_cutoff: float = _f(3.5, "no pair force beyond this distance", lo=0.0)
+
+
+@dataclass(frozen=True)
+class FitnessConfig(_Section):
+    """Fitness cases, Eq. (17) and MODEL.md section 7 (minimised)."""
+
+    _name = "fitness"
+    min_cells: int = _f(10, "fewer cells: fitness too_small_base - n_c", lo=0)
+    max_cells: int = _f(500, "more cells: fitness n_c", lo=0)
+    too_small_base: float = _f(600.0, "too_small fitness is this minus the cell count")
+    disconnected: float = _f(100.0, "fitness of a body whose spring graph is not connected")
+    no_motion: float = _f(0.0, "fitness of a body with no CPG or only CPGs")
+    diverged: float = _f(1000.0, "fitness of a swim that turned non-finite (worse than every case)")
+    unconnected_factor: float = _f(0.5, "-D is multiplied by this when the CPG network is not connected", lo=0.0)
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration; one attribute per concern."""
 
     cpg: CPGConfig = field(default_factory=CPGConfig)
     body: BodyConfig = field(default_factory=BodyConfig)
     swim: SwimConfig = field(default_factory=SwimConfig)
+    genome: GenomeConfig = field(default_factory=GenomeConfig)
+    grn: GRNConfig = field(default_factory=GRNConfig)
+    dev: DevConfig = field(default_factory=DevConfig)
+    fitness: FitnessConfig = field(default_factory=FitnessConfig)
 
     @classmethod
     def sections(cls) -> dict[str, type]:
