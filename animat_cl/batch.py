@@ -18,6 +18,11 @@ work-item's own inner loops only, and gathers beat scatter-adds):
   balanced so that no cell receives many reactions (short in-table).
 * Drag on ring entry r is stored, negated, after the springs in the scratch
   and reaches its cell through the same in-table.
+* The CPG coupling of Eq. (1) is a dense k x k matrix per body, sender-major
+  (``mat_cos[j*k + i]``), so the kernel adds column after column with
+  contiguous, vectorised loops.  Evolved networks are dense (link
+  probability >= 1/2, MODEL.md section 5): a body with 250 CPGs has ~30,000
+  links, and a per-link loop was the swim's bottleneck.
 """
 
 from __future__ import annotations
@@ -29,7 +34,7 @@ import numpy as np
 from .body import Body
 from .config import Config
 
-META = ("cell_off", "n_cells", "ring_off", "n_ring", "cpg_off", "n_cpg", "link_off", "n_links",
+META = ("cell_off", "n_cells", "ring_off", "n_ring", "cpg_off", "n_cpg", "mat_off",
         "out_off", "n_out", "outlen_off", "in_off", "n_in", "fs_off", "rec_off")
 M = {name: i for i, name in enumerate(META)}
 BALANCE_ROUNDS = 64  # rounds of reaction re-assignment; converges in ~10 on Delaunay bodies
@@ -57,10 +62,10 @@ class Batch:
     ring_p: np.ndarray
     ring_n: np.ndarray
     ring_hang: np.ndarray
-    link_i: np.ndarray      # (E,) int32 local CPG index: receiving CPG
-    link_j: np.ndarray      # (E,) int32: sending CPG
-    link_cos: np.ndarray    # (E,) real, cos phi_ij
-    link_sin: np.ndarray    # (E,) real, sin phi_ij
+    cpg_degree: np.ndarray  # (K,) real: |N_i|, links into CPG i
+    mat_cos: np.ndarray     # (sum k^2,) real: [j*k + i] = sum of cos phi_ij over links (i, j)
+    mat_sin: np.ndarray     # (sum k^2,) real: the same with sin phi_ij (all zero: has_phase False)
+    has_phase: bool         # some link has a non-zero phase delay
 
     @property
     def n_bodies(self) -> int:
@@ -117,12 +122,11 @@ def pack(bodies: list[Body], config: Config, record_every: int = 0) -> Batch:
     s = np.array([b.n_springs for b in bodies], np.int64)
     r = np.array([len(b.ring) for b in bodies], np.int64)
     k = np.array([b.n_cpg for b in bodies], np.int64)
-    e = np.array([len(b.cpg_links) for b in bodies], np.int64)
 
     def offsets(c):
         return np.r_[0, np.cumsum(c)[:-1]].astype(np.int64) if len(c) else np.zeros(0, np.int64)
 
-    cell_off, spring_off, ring_off, cpg_off, link_off = map(offsets, (n, s, r, k, e))
+    cell_off, spring_off, ring_off, cpg_off, mat_off = map(offsets, (n, s, r, k, k * k))
     N = int(n.sum())
     body_of_cell = np.repeat(np.arange(B), n)
     body_of_spring = np.repeat(np.arange(B), s)
@@ -199,14 +203,22 @@ def pack(bodies: list[Body], config: Config, record_every: int = 0) -> Batch:
 
     prev = cat([np.roll(b.ring, 1) for b in bodies]).astype(np.int64) + np.repeat(cell_off, r)
     nxt = cat([np.roll(b.ring, -1) for b in bodies]).astype(np.int64) + np.repeat(cell_off, r)
-    phase = cat([b.cpg_phase for b in bodies])
+    # Dense coupling matrices: link (i, j) of body b adds cos/sin phi_ij at [j*k + i].
+    e = np.array([len(b.cpg_links) for b in bodies], np.int64)
+    link_body = np.repeat(np.arange(B), e)
     links = cat([b.cpg_links for b in bodies]).reshape(-1, 2).astype(np.int64)
+    phase = cat([b.cpg_phase for b in bodies])
+    at = mat_off[link_body] + links[:, 1] * k[link_body] + links[:, 0]
+    size_mat = int((k * k).sum())
+    mat_cos = np.bincount(at, np.cos(phase), size_mat) if size_mat else np.zeros(0)
+    mat_sin = np.bincount(at, np.sin(phase), size_mat) if size_mat else np.zeros(0)
+    cpg_degree = np.bincount(cpg_off[link_body] + links[:, 0], minlength=int(k.sum())).astype(np.float64)
     n_rec = config.swim.n_steps // record_every + 1 if record_every > 0 else 0
     rec_off = offsets(n_rec * 2 * (n + k))
 
-    meta = np.column_stack([cell_off, n, ring_off, r, cpg_off, k, link_off, e,
+    meta = np.column_stack([cell_off, n, ring_off, r, cpg_off, k, mat_off,
                             out_off, Do, outlen_off, in_off, Di, fs_off, rec_off])
-    big = max([int(meta.max()) if meta.size else 0, size_out, len(in_idx),
+    big = max([int(meta.max()) if meta.size else 0, size_out, len(in_idx), size_mat,
                int((n_rec * 2 * (n + k)).sum())])
     if big >= 2**31:
         raise ValueError("batch too large for 32-bit indices; evaluate fewer bodies per call")
@@ -219,5 +231,5 @@ def pack(bodies: list[Body], config: Config, record_every: int = 0) -> Batch:
         out_len=out_len.astype(i32), in_idx=in_idx.astype(i32),
         ring_c=local[ring].astype(i32), ring_p=local[prev].astype(i32), ring_n=local[nxt].astype(i32),
         ring_hang=(prev == nxt).astype(i32),
-        link_i=links[:, 0].astype(i32), link_j=links[:, 1].astype(i32),
-        link_cos=np.cos(phase).astype(real), link_sin=np.sin(phase).astype(real))
+        cpg_degree=cpg_degree.astype(real), mat_cos=mat_cos.astype(real), mat_sin=mat_sin.astype(real),
+        has_phase=bool(np.any(mat_sin != 0)))

@@ -14,13 +14,13 @@
 #include "common.h"
 
 typedef struct {
-    int n, b, k, e, Do, Di, m;
+    int n, b, k, Do, Di, m;
     global const int *restrict partner, *restrict src, *restrict out_len;
     global const real *restrict L0;
     global const int *restrict in_idx;
     global const int *restrict rc, *restrict rp, *restrict rn, *restrict rh;
-    global const int *restrict li, *restrict lj;
-    global const real *restrict lcos, *restrict lsin;
+    global const real *restrict mcos, *restrict msin, *restrict deg;
+    int has_phase;
     global real *restrict f;  /* force scratch [fx | fy], m = Do*n + b + 1 each */
     global real *restrict y;  /* 2k+1 muscle inputs */
 } body_t;
@@ -104,24 +104,62 @@ static void forces(const body_t *B, global const real *restrict x, global const 
     }
 }
 
-/* Right side of Eq. (1) for c = [u | v]; g = [du | dv]. All rho_i equal, so
- * rho_i / rho_j = 1. */
+/* Right side of Eq. (1) for c = [u | v]; g = [du | dv].  All rho_i are equal,
+ * so rho_i / rho_j = 1, and the coupling is
+ *   -k (|N_i| x_i - sum_{j in N_i} R(phi_ij) x_j),
+ * summed sender by sender (column j of the dense matrix) so that each inner
+ * loop runs over receivers i contiguously and vectorises. */
 static void cpg_rhs(const body_t *B, global const real *restrict c, global real *restrict g)
 {
     const int k = B->k;
+    global real *restrict gu = g, *restrict gv = g + k;
     for (int i = 0; i < k; ++i) {
         const real u = c[i], v = c[k + i];
         const real q = R(LAM_RHO2) * (u * u + v * v - R(RHO2_SIGMA));   /* Eq. (2) */
-        g[i] = -q * u - R(OMEGA) * v;
-        g[k + i] = R(OMEGA) * u - q * v;
+        gu[i] = -q * u - R(OMEGA) * v - R(CPG_K) * B->deg[i] * u;
+        gv[i] = R(OMEGA) * u - q * v - R(CPG_K) * B->deg[i] * v;
     }
-    for (int l = 0; l < B->e; ++l) {
-        const int i = B->li[l], j = B->lj[l];
-        const real uj = c[j], vj = c[k + j];
-        const real ru = B->lcos[l] * uj - B->lsin[l] * vj;              /* R(phi_ij) x_j */
-        const real rv = B->lsin[l] * uj + B->lcos[l] * vj;
-        g[i] -= R(CPG_K) * (c[i] - ru);
-        g[k + i] -= R(CPG_K) * (c[k + i] - rv);
+    /* Four senders per pass over the receivers: the accumulators are read and
+     * written once per four columns instead of once per column. */
+    int j = 0;
+    for (; j + 4 <= k; j += 4) {
+        global const real *restrict m0 = B->mcos + j * k, *restrict m1 = m0 + k;
+        global const real *restrict m2 = m1 + k, *restrict m3 = m2 + k;
+        const real u0 = R(CPG_K) * c[j], u1 = R(CPG_K) * c[j + 1];
+        const real u2 = R(CPG_K) * c[j + 2], u3 = R(CPG_K) * c[j + 3];
+        const real v0 = R(CPG_K) * c[k + j], v1 = R(CPG_K) * c[k + j + 1];
+        const real v2 = R(CPG_K) * c[k + j + 2], v3 = R(CPG_K) * c[k + j + 3];
+        if (B->has_phase) {
+            global const real *restrict s0 = B->msin + j * k, *restrict s1 = s0 + k;
+            global const real *restrict s2 = s1 + k, *restrict s3 = s2 + k;
+            for (int i = 0; i < k; ++i) {
+                gu[i] += (m0[i] * u0 - s0[i] * v0) + (m1[i] * u1 - s1[i] * v1)
+                       + (m2[i] * u2 - s2[i] * v2) + (m3[i] * u3 - s3[i] * v3);
+                gv[i] += (s0[i] * u0 + m0[i] * v0) + (s1[i] * u1 + m1[i] * v1)
+                       + (s2[i] * u2 + m2[i] * v2) + (s3[i] * u3 + m3[i] * v3);
+            }
+        } else {
+            for (int i = 0; i < k; ++i) {
+                gu[i] += (m0[i] * u0 + m1[i] * u1) + (m2[i] * u2 + m3[i] * u3);
+                gv[i] += (m0[i] * v0 + m1[i] * v1) + (m2[i] * v2 + m3[i] * v3);
+            }
+        }
+    }
+    for (; j < k; ++j) {
+        const real ku = R(CPG_K) * c[j], kv = R(CPG_K) * c[k + j];
+        global const real *restrict mc = B->mcos + j * k;
+        if (B->has_phase) {  /* msin is a dummy of one element otherwise: never read it */
+            global const real *restrict ms = B->msin + j * k;
+            for (int i = 0; i < k; ++i) {
+                gu[i] += mc[i] * ku - ms[i] * kv;
+                gv[i] += ms[i] * ku + mc[i] * kv;
+            }
+        } else {
+            for (int i = 0; i < k; ++i) {
+                gu[i] += mc[i] * ku;
+                gv[i] += mc[i] * kv;
+            }
+        }
     }
 }
 
@@ -150,8 +188,8 @@ __kernel void swim(const int n_bodies, const int n_steps, const int record_every
                    global const int *restrict in_idx,
                    global const int *restrict rc, global const int *restrict rp,
                    global const int *restrict rn, global const int *restrict rh,
-                   global const int *restrict li, global const int *restrict lj,
-                   global const real *restrict lcos, global const real *restrict lsin,
+                   global const real *restrict deg, global const real *restrict mcos,
+                   global const real *restrict msin, const int has_phase,
                    global real *restrict fscr, global real *restrict cscr,
                    global real *restrict gscr, global real *restrict yscr,
                    global real *restrict com, global int *restrict status,
@@ -161,13 +199,12 @@ __kernel void swim(const int n_bodies, const int n_steps, const int record_every
     if (id >= n_bodies)
         return;
     global const int *m = meta + id * META_LEN;
-    const int co = m[M_CELL_OFF], ro = m[M_RING_OFF], ko = m[M_CPG_OFF], lo = m[M_LINK_OFF];
+    const int co = m[M_CELL_OFF], ro = m[M_RING_OFF], ko = m[M_CPG_OFF], mo = m[M_MAT_OFF];
     const int oo = m[M_OUT_OFF];
     body_t B;
     B.n = m[M_N_CELLS];
     B.b = m[M_N_RING];
     B.k = m[M_N_CPG];
-    B.e = m[M_N_LINKS];
     B.Do = m[M_N_OUT];
     B.Di = m[M_N_IN];
     B.m = B.Do * B.n + B.b + 1;
@@ -180,10 +217,10 @@ __kernel void swim(const int n_bodies, const int n_steps, const int record_every
     B.rp = rp + ro;
     B.rn = rn + ro;
     B.rh = rh + ro;
-    B.li = li + lo;
-    B.lj = lj + lo;
-    B.lcos = lcos + lo;
-    B.lsin = lsin + lo;
+    B.deg = deg + ko;
+    B.mcos = mcos + mo;
+    B.msin = msin + mo;
+    B.has_phase = has_phase;
     B.f = fscr + 2 * m[M_FS_OFF];
     B.y = yscr + 2 * ko + id;
     B.f[B.m - 1] = R(0);       /* the in-table's padding entry */

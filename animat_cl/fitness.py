@@ -1,0 +1,100 @@
+"""The fitness function: genome -> development -> body -> swim (MODEL.md 7).
+
+Where the two wings meet: ``assess`` develops and builds every genome, swims
+all swimmable bodies in ONE ``Evaluator.evaluate`` call and scores each with
+the case table (minimised; Eq. 17 read as the centre-of-mass distance D):
+
+| case                  | fitness           |
+|-----------------------|-------------------|
+| too_small (n_c < 10)  | 600 - n_c         |
+| too_big (n_c > 500)   | n_c               |
+| disconnected          | 100               |
+| no_cpg, only_cpg      | 0                 |
+| swim                  | -D                |
+| swim_cpg_unconnected  | -D / 2            |
+| diverged              | 1000              |
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import Config
+from .development import develop
+from .genome import Genome
+from .morphology import build_body
+
+CASES = ("too_small", "too_big", "disconnected", "no_cpg", "only_cpg", "swim", "swim_cpg_unconnected", "diverged")
+SWIM_CASES = ("swim", "swim_cpg_unconnected")
+
+
+@dataclass
+class Assessment:
+    """Per genome (n,): fitness float64 (minimised), distance float64 (NaN if
+    not swum or diverged), n_cells int64, case (str, one of ``CASES``); and the
+    wall time in seconds spent developing, building and swimming."""
+
+    fitness: np.ndarray
+    distance: np.ndarray
+    n_cells: np.ndarray
+    case: np.ndarray
+    seconds_develop: float
+    seconds_build: float
+    seconds_swim: float
+
+    def case_shares(self) -> dict:
+        return {c: float(np.mean(self.case == c)) if len(self.case) else 0.0 for c in CASES}
+
+
+def case_fitness(case: str, n_cells: int, distance: float, config: Config) -> float:
+    """The fitness of one individual from its case (the table above)."""
+    f = config.fitness
+    if case == "too_small":
+        return f.too_small_base - n_cells
+    if case == "too_big":
+        return float(n_cells)
+    if case == "disconnected":
+        return f.disconnected
+    if case in ("no_cpg", "only_cpg"):
+        return f.no_motion
+    if case == "diverged":
+        return f.diverged
+    if case == "swim":
+        return -distance
+    if case == "swim_cpg_unconnected":
+        return -distance * f.unconnected_factor
+    raise ValueError(f"unknown fitness case {case!r}")
+
+
+def assess(genomes: list[Genome], seeds, config: Config, evaluator) -> Assessment:
+    """Fitness of every genome; ``seeds[i]`` is genome i's eval seed (body building)."""
+    genomes = list(genomes)
+    seeds = list(seeds)
+    if len(seeds) != len(genomes):
+        raise ValueError(f"assess: {len(genomes)} genomes but {len(seeds)} seeds")
+    n = len(genomes)
+    t0 = time.perf_counter()
+    embryos = [develop(g, config) for g in genomes]
+    t1 = time.perf_counter()
+    bodies, cases = [], []
+    for emb, seed in zip(embryos, seeds):
+        body, case = build_body(emb, config, seed)
+        bodies.append(body)
+        cases.append(case)
+    t2 = time.perf_counter()
+    swim_idx = [i for i, c in enumerate(cases) if c in SWIM_CASES]
+    distance = np.full(n, np.nan)
+    if swim_idx:
+        result = evaluator.evaluate([bodies[i] for i in swim_idx])
+        for i, d, bad in zip(swim_idx, result.distance, result.diverged):
+            if bad:
+                cases[i] = "diverged"
+            else:
+                distance[i] = d
+    t3 = time.perf_counter()
+    n_cells = np.array([e.n_cells for e in embryos], np.int64)
+    fitness = np.array([case_fitness(c, nc, d, config) for c, nc, d in zip(cases, n_cells, distance)])
+    return Assessment(fitness, distance, n_cells, np.array(cases, dtype=object), t1 - t0, t2 - t1, t3 - t2)
