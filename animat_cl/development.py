@@ -88,7 +88,7 @@ def relax(pos: np.ndarray, config: Config) -> np.ndarray:
             if built is None:
                 i, j = np.triu_indices(n, 1)
                 built = True
-        elif built is None or max(np.max(np.abs(x - built[0])), np.max(np.abs(y - built[1]))) > VERLET_SKIN / 2:
+        elif built is None or np.max(np.hypot(x - built[0], y - built[1])) > VERLET_SKIN / 2:
             built = (x.copy(), y.copy())
             pairs = cKDTree(np.column_stack([x, y])).query_pairs(cutoff + VERLET_SKIN, output_type="ndarray")
             i, j = pairs[:, 0], pairs[:, 1]

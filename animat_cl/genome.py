@@ -40,7 +40,7 @@ class Genome:
             raise ValueError("Genome: kinds and values must be numeric arrays") from None
         if k.size == 0:
             k = k.reshape(0)
-            v = v.reshape(0, N_COLUMNS) if v.size == 0 else v
+            v = v.reshape(0, N_COLUMNS) if v.shape in ((0,), (0, 0)) else v
         if k.ndim != 1:
             raise ValueError(f"Genome.kinds: expected shape (n,), got {k.shape}")
         if k.size and not np.issubdtype(k.dtype, np.integer):
