@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from animat_cl import Body
+from animat_cl import DIE, DIV, NEURON, OTHER, RU, TF, Body, Genome
 
 
 def config_with(base=None, **sections):
@@ -89,3 +89,33 @@ def passive(body: Body) -> Body:
 
 def body_size(body: Body) -> float:
     return float(np.ptp(body.positions, axis=0).max())
+
+
+# ------------------------------------------------ hand-built genome units
+
+def ru(aff, theta=0.0, l=1.0, s=1.0):
+    return RU, [aff, theta, l, s, 0, 0]
+
+
+def tf(aff, decay=0.0, diff=0.0, f=0.5, beta=0.5, pext=1.0):
+    return TF, [aff, decay, diff, f, beta, pext]
+
+
+def div(a=0.0):
+    return DIV, [a, 0, 0, 0, 0, 0]
+
+
+def die():
+    return DIE, [0] * 6
+
+
+def neuron(c1, c2, c3, s4):
+    return NEURON, [c1, c2, c3, s4, 0, 0]
+
+
+def other():
+    return OTHER, [0] * 6
+
+
+def genome(*units):
+    return Genome([u[0] for u in units], np.array([u[1] for u in units], float).reshape(len(units), 6))

@@ -17,37 +17,10 @@ from animat_cl.development import relax
 from animat_cl.genome import DIE, DIV, NEURON, OTHER, RU, TF, value_mask
 from animat_cl.grid import deposit, diffuse, sample
 from animat_cl.grn import GRN
+from helpers import die, div, genome, neuron, other, ru, tf
 
 CFG = Config()
 W, H = CFG.dev.width, CFG.dev.height
-
-
-def ru(aff, theta=0.0, l=1.0, s=1.0):
-    return RU, [aff, theta, l, s, 0, 0]
-
-
-def tf(aff, decay=0.0, diff=0.0, f=0.5, beta=0.5, pext=1.0):
-    return TF, [aff, decay, diff, f, beta, pext]
-
-
-def div(a=0.0):
-    return DIV, [a, 0, 0, 0, 0, 0]
-
-
-def die():
-    return DIE, [0] * 6
-
-
-def neuron(c1, c2, c3, s4):
-    return NEURON, [c1, c2, c3, s4, 0, 0]
-
-
-def other():
-    return OTHER, [0] * 6
-
-
-def genome(*units):
-    return Genome([u[0] for u in units], np.array([u[1] for u in units], float).reshape(len(units), 6))
 
 
 def cfg_dev(**dev):
