@@ -63,9 +63,10 @@ class Batch:
     ring_n: np.ndarray
     ring_hang: np.ndarray
     cpg_degree: np.ndarray  # (K,) real: |N_i|, links into CPG i
-    mat_cos: np.ndarray     # (sum k^2,) real: [j*k + i] = sum of cos phi_ij over links (i, j)
-    mat_sin: np.ndarray     # (sum k^2,) real: the same with sin phi_ij (all zero: has_phase False)
-    has_phase: bool         # some link has a non-zero phase delay
+    mat_count: np.ndarray   # (sum k^2,) uint8: [j*k + i] = number of links (i, j); used when not has_phase
+    mat_cos: np.ndarray     # (sum k^2,) real: [j*k + i] = sum of cos phi_ij over links (i, j); when has_phase
+    mat_sin: np.ndarray     # (sum k^2,) real: the same with sin phi_ij
+    has_phase: bool         # some link has a non-zero phase delay (or a pair has over 255 links)
 
     @property
     def n_bodies(self) -> int:
@@ -210,8 +211,13 @@ def pack(bodies: list[Body], config: Config, record_every: int = 0) -> Batch:
     phase = cat([b.cpg_phase for b in bodies])
     at = mat_off[link_body] + links[:, 1] * k[link_body] + links[:, 0]
     size_mat = int((k * k).sum())
-    mat_cos = np.bincount(at, np.cos(phase), size_mat) if size_mat else np.zeros(0)
-    mat_sin = np.bincount(at, np.sin(phase), size_mat) if size_mat else np.zeros(0)
+    count = np.bincount(at, minlength=size_mat)
+    has_phase = bool(np.any(phase != 0) or (count.size and count.max() > 255))
+    if has_phase:
+        mat_cos, mat_sin = np.bincount(at, np.cos(phase), size_mat), np.bincount(at, np.sin(phase), size_mat)
+        count = np.zeros(0)
+    else:
+        mat_cos = mat_sin = np.zeros(0)
     cpg_degree = np.bincount(cpg_off[link_body] + links[:, 0], minlength=int(k.sum())).astype(np.float64)
     n_rec = config.swim.n_steps // record_every + 1 if record_every > 0 else 0
     rec_off = offsets(n_rec * 2 * (n + k))
@@ -231,5 +237,5 @@ def pack(bodies: list[Body], config: Config, record_every: int = 0) -> Batch:
         out_len=out_len.astype(i32), in_idx=in_idx.astype(i32),
         ring_c=local[ring].astype(i32), ring_p=local[prev].astype(i32), ring_n=local[nxt].astype(i32),
         ring_hang=(prev == nxt).astype(i32),
-        cpg_degree=cpg_degree.astype(real), mat_cos=mat_cos.astype(real), mat_sin=mat_sin.astype(real),
-        has_phase=bool(np.any(mat_sin != 0)))
+        cpg_degree=cpg_degree.astype(real), mat_count=count.astype(np.uint8),
+        mat_cos=mat_cos.astype(real), mat_sin=mat_sin.astype(real), has_phase=has_phase)

@@ -213,8 +213,8 @@ class Evaluator:
         args = [np.int32(n_bodies), np.int32(n_steps), np.int32(record_every), buf(batch.meta),
                 state, cpg, buf(batch.partner), buf(batch.src), buf(batch.rest), buf(batch.out_len),
                 buf(batch.in_idx), buf(batch.ring_c), buf(batch.ring_p), buf(batch.ring_n),
-                buf(batch.ring_hang), buf(batch.cpg_degree), buf(batch.mat_cos),
-                buf(batch.mat_sin if batch.has_phase else np.zeros(1, real)), np.int32(batch.has_phase),
+                buf(batch.ring_hang), buf(batch.cpg_degree), buf(batch.mat_count), buf(batch.mat_cos),
+                buf(batch.mat_sin), np.int32(batch.has_phase),
                 scratch(2 * batch.fs_size), scratch(cell_w * n_cells),
                 scratch(cpg_w * n_cpg), scratch(2 * n_cpg + n_bodies), com_d, status_d, rec]
         local = (1,) if self.is_cpu else None

@@ -19,6 +19,7 @@ typedef struct {
     global const real *restrict L0;
     global const int *restrict in_idx;
     global const int *restrict rc, *restrict rp, *restrict rn, *restrict rh;
+    global const uchar *restrict mcnt;              /* links j -> i, no phase delays */
     global const real *restrict mcos, *restrict msin, *restrict deg;
     int has_phase;
     global real *restrict f;  /* force scratch [fx | fy], m = Do*n + b + 1 each */
@@ -107,8 +108,11 @@ static void forces(const body_t *B, global const real *restrict x, global const 
 /* Right side of Eq. (1) for c = [u | v]; g = [du | dv].  All rho_i are equal,
  * so rho_i / rho_j = 1, and the coupling is
  *   -k (|N_i| x_i - sum_{j in N_i} R(phi_ij) x_j),
- * summed sender by sender (column j of the dense matrix) so that each inner
- * loop runs over receivers i contiguously and vectorises. */
+ * summed sender by sender (column j of a dense k x k matrix), four senders per
+ * pass, so each inner loop runs over receivers i contiguously, vectorises and
+ * reads and writes the sums once per four columns.  Without phase delays the
+ * matrix holds link counts as uchar (R = identity): an eighth of the memory
+ * traffic of a double matrix. */
 static void cpg_rhs(const body_t *B, global const real *restrict c, global real *restrict g)
 {
     const int k = B->k;
@@ -119,46 +123,54 @@ static void cpg_rhs(const body_t *B, global const real *restrict c, global real 
         gu[i] = -q * u - R(OMEGA) * v - R(CPG_K) * B->deg[i] * u;
         gv[i] = R(OMEGA) * u - q * v - R(CPG_K) * B->deg[i] * v;
     }
-    /* Four senders per pass over the receivers: the accumulators are read and
-     * written once per four columns instead of once per column. */
     int j = 0;
+    if (!B->has_phase) {
+        for (; j + 4 <= k; j += 4) {
+            global const uchar *restrict a0 = B->mcnt + j * k, *restrict a1 = a0 + k;
+            global const uchar *restrict a2 = a1 + k, *restrict a3 = a2 + k;
+            const real u0 = R(CPG_K) * c[j], u1 = R(CPG_K) * c[j + 1];
+            const real u2 = R(CPG_K) * c[j + 2], u3 = R(CPG_K) * c[j + 3];
+            const real v0 = R(CPG_K) * c[k + j], v1 = R(CPG_K) * c[k + j + 1];
+            const real v2 = R(CPG_K) * c[k + j + 2], v3 = R(CPG_K) * c[k + j + 3];
+            for (int i = 0; i < k; ++i) {
+                const real w0 = a0[i], w1 = a1[i], w2 = a2[i], w3 = a3[i];
+                gu[i] += (w0 * u0 + w1 * u1) + (w2 * u2 + w3 * u3);
+                gv[i] += (w0 * v0 + w1 * v1) + (w2 * v2 + w3 * v3);
+            }
+        }
+        for (; j < k; ++j) {
+            global const uchar *restrict a0 = B->mcnt + j * k;
+            const real u0 = R(CPG_K) * c[j], v0 = R(CPG_K) * c[k + j];
+            for (int i = 0; i < k; ++i) {
+                const real w0 = a0[i];
+                gu[i] += w0 * u0;
+                gv[i] += w0 * v0;
+            }
+        }
+        return;
+    }
     for (; j + 4 <= k; j += 4) {
         global const real *restrict m0 = B->mcos + j * k, *restrict m1 = m0 + k;
         global const real *restrict m2 = m1 + k, *restrict m3 = m2 + k;
+        global const real *restrict s0 = B->msin + j * k, *restrict s1 = s0 + k;
+        global const real *restrict s2 = s1 + k, *restrict s3 = s2 + k;
         const real u0 = R(CPG_K) * c[j], u1 = R(CPG_K) * c[j + 1];
         const real u2 = R(CPG_K) * c[j + 2], u3 = R(CPG_K) * c[j + 3];
         const real v0 = R(CPG_K) * c[k + j], v1 = R(CPG_K) * c[k + j + 1];
         const real v2 = R(CPG_K) * c[k + j + 2], v3 = R(CPG_K) * c[k + j + 3];
-        if (B->has_phase) {
-            global const real *restrict s0 = B->msin + j * k, *restrict s1 = s0 + k;
-            global const real *restrict s2 = s1 + k, *restrict s3 = s2 + k;
-            for (int i = 0; i < k; ++i) {
-                gu[i] += (m0[i] * u0 - s0[i] * v0) + (m1[i] * u1 - s1[i] * v1)
-                       + (m2[i] * u2 - s2[i] * v2) + (m3[i] * u3 - s3[i] * v3);
-                gv[i] += (s0[i] * u0 + m0[i] * v0) + (s1[i] * u1 + m1[i] * v1)
-                       + (s2[i] * u2 + m2[i] * v2) + (s3[i] * u3 + m3[i] * v3);
-            }
-        } else {
-            for (int i = 0; i < k; ++i) {
-                gu[i] += (m0[i] * u0 + m1[i] * u1) + (m2[i] * u2 + m3[i] * u3);
-                gv[i] += (m0[i] * v0 + m1[i] * v1) + (m2[i] * v2 + m3[i] * v3);
-            }
+        for (int i = 0; i < k; ++i) {
+            gu[i] += (m0[i] * u0 - s0[i] * v0) + (m1[i] * u1 - s1[i] * v1)
+                   + (m2[i] * u2 - s2[i] * v2) + (m3[i] * u3 - s3[i] * v3);
+            gv[i] += (s0[i] * u0 + m0[i] * v0) + (s1[i] * u1 + m1[i] * v1)
+                   + (s2[i] * u2 + m2[i] * v2) + (s3[i] * u3 + m3[i] * v3);
         }
     }
     for (; j < k; ++j) {
+        global const real *restrict mc = B->mcos + j * k, *restrict ms = B->msin + j * k;
         const real ku = R(CPG_K) * c[j], kv = R(CPG_K) * c[k + j];
-        global const real *restrict mc = B->mcos + j * k;
-        if (B->has_phase) {  /* msin is a dummy of one element otherwise: never read it */
-            global const real *restrict ms = B->msin + j * k;
-            for (int i = 0; i < k; ++i) {
-                gu[i] += mc[i] * ku - ms[i] * kv;
-                gv[i] += ms[i] * ku + mc[i] * kv;
-            }
-        } else {
-            for (int i = 0; i < k; ++i) {
-                gu[i] += mc[i] * ku;
-                gv[i] += mc[i] * kv;
-            }
+        for (int i = 0; i < k; ++i) {
+            gu[i] += mc[i] * ku - ms[i] * kv;
+            gv[i] += ms[i] * ku + mc[i] * kv;
         }
     }
 }
@@ -188,8 +200,9 @@ __kernel void swim(const int n_bodies, const int n_steps, const int record_every
                    global const int *restrict in_idx,
                    global const int *restrict rc, global const int *restrict rp,
                    global const int *restrict rn, global const int *restrict rh,
-                   global const real *restrict deg, global const real *restrict mcos,
-                   global const real *restrict msin, const int has_phase,
+                   global const real *restrict deg, global const uchar *restrict mcnt,
+                   global const real *restrict mcos, global const real *restrict msin,
+                   const int has_phase,
                    global real *restrict fscr, global real *restrict cscr,
                    global real *restrict gscr, global real *restrict yscr,
                    global real *restrict com, global int *restrict status,
@@ -218,6 +231,7 @@ __kernel void swim(const int n_bodies, const int n_steps, const int record_every
     B.rn = rn + ro;
     B.rh = rh + ro;
     B.deg = deg + ko;
+    B.mcnt = mcnt + mo;
     B.mcos = mcos + mo;
     B.msin = msin + mo;
     B.has_phase = has_phase;
