@@ -21,7 +21,6 @@ import os
 import platform
 import time
 
-import numpy as np
 
 from animat_cl import Config, Evaluator
 from animat_cl import swim_reference as ref

@@ -119,3 +119,25 @@ def other():
 
 def genome(*units):
     return Genome([u[0] for u in units], np.array([u[1] for u in units], float).reshape(len(units), 6))
+
+
+def reference_genes(kinds):
+    """Straight loop over units: a gene = RU run + following non-empty SU run."""
+    n = len(kinds)
+    gene = [-1] * n
+    g, i = 0, 0
+    while i < n:
+        if kinds[i] != RU:
+            i += 1
+            continue
+        r0 = i
+        while i < n and kinds[i] == RU:
+            i += 1
+        s0 = i
+        while i < n and kinds[i] != RU:
+            i += 1
+        if i > s0:
+            for u in range(r0, i):
+                gene[u] = g
+            g += 1
+    return gene, g

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 import animat_cl.development as development
 from animat_cl import Config, Genome, develop
 from animat_cl.development import relax
-from animat_cl.genome import DIE, DIV, NEURON, OTHER, RU, TF, value_mask
+from animat_cl.genome import value_mask
 from animat_cl.grid import deposit, diffuse, sample
 from animat_cl.grn import GRN
 from helpers import die, div, genome, neuron, other, ru, tf

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from animat_cl import Config, Evaluator, Genome, SwimResult, assess, build_body, develop
+from animat_cl import Config, Genome, SwimResult, assess, build_body, develop
 from animat_cl.fitness import CASES, case_fitness
 from animat_cl.genome import N_COLUMNS, value_mask
 

@@ -14,6 +14,8 @@ from animat_cl import Config
 from animat_cl.genome import (DIE, DIV, N_COLUMNS, NEURON, OTHER, RU, SU_KINDS, TF, Genome, decode,
                               delete, duplicate, mutate, reflect01, transpose, value_mask)
 
+from helpers import reference_genes
+
 # Real values used per kind, written out from MODEL.md section 2 (not read from the module).
 USED = {RU: 4, TF: 6, DIV: 1, DIE: 0, NEURON: 4, OTHER: 0}
 
@@ -255,34 +257,12 @@ def test_gene_decoding_empty():
     assert genes.n_genes == 0 and len(genes.gene) == 0
 
 
-def _reference_genes(kinds):
-    """Straight loop over units: a gene = RU run + following non-empty SU run."""
-    n = len(kinds)
-    gene = [-1] * n
-    g, i = 0, 0
-    while i < n:
-        if kinds[i] != RU:
-            i += 1
-            continue
-        r0 = i
-        while i < n and kinds[i] == RU:
-            i += 1
-        s0 = i
-        while i < n and kinds[i] != RU:
-            i += 1
-        if i > s0:
-            for u in range(r0, i):
-                gene[u] = g
-            g += 1
-    return gene, g
-
-
 @settings(max_examples=200, deadline=None)
 @given(st.lists(st.integers(0, 5), max_size=40))
 def test_gene_decoding_matches_loop(kinds):
     kinds = np.array(kinds, np.int8)
     genes = decode(kinds)
-    ref, n = _reference_genes(list(kinds))
+    ref, n = reference_genes(list(kinds))
     np.testing.assert_array_equal(genes.gene, ref)
     assert genes.n_genes == n
 

@@ -12,35 +12,9 @@ from animat_cl import Config
 from animat_cl.genome import DIE, DIV, NEURON, OTHER, RU, TF, Genome, value_mask
 from animat_cl.grn import GRN
 
+from helpers import die, div, genome, neuron, other, reference_genes, ru, tf
+
 CFG = Config()
-
-
-def ru(aff, theta=0.0, l=1.0, s=1.0):
-    return RU, [aff, theta, l, s, 0, 0]
-
-
-def tf(aff, decay=0.0, diff=0.0, f=0.5, beta=0.5, pext=1.0):
-    return TF, [aff, decay, diff, f, beta, pext]
-
-
-def div(a=0.0):
-    return DIV, [a, 0, 0, 0, 0, 0]
-
-
-def die():
-    return DIE, [0] * 6
-
-
-def neuron(c1, c2, c3, s4):
-    return NEURON, [c1, c2, c3, s4, 0, 0]
-
-
-def other():
-    return OTHER, [0] * 6
-
-
-def genome(*units):
-    return Genome([u[0] for u in units], np.array([u[1] for u in units], float).reshape(len(units), 6))
 
 
 def conc(*rows):
@@ -153,22 +127,7 @@ def _reference_expression(gen: Genome, c: np.ndarray, cfg: Config):
     """Eqs. (3)-(7) with plain loops over units: one cell, its sensed concentrations c (m,)."""
     k, v = gen.kinds, gen.values
     n = len(k)
-    # genes by a walk over the units
-    gene, gi, i = [-1] * n, 0, 0
-    while i < n:
-        if k[i] != RU:
-            i += 1
-            continue
-        r0 = i
-        while i < n and k[i] == RU:
-            i += 1
-        s0 = i
-        while i < n and k[i] != RU:
-            i += 1
-        if i > s0:
-            for u in range(r0, i):
-                gene[u] = gi
-            gi += 1
+    gene, gi = reference_genes(list(k))
     aff = [cfg.dev.maternal_x_affinity, cfg.dev.maternal_y_affinity]
     aff += [v[u, 0] for u in range(n) if k[u] == TF and gene[u] >= 0]
     out = [0.0] * gi

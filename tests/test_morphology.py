@@ -13,7 +13,7 @@ from scipy.spatial import ConvexHull
 
 from animat_cl import Body, Config
 from animat_cl.development import Embryo
-from animat_cl.morphology import build, build_body, classify
+from animat_cl.morphology import build
 from animat_cl.synthetic import hex_blob
 
 from helpers import config_with
