@@ -1,20 +1,151 @@
-"""The ``animat-cl`` command line (evolve, resume, info, replay and plot follow
-with the evolution-run issue).
+"""The ``animat-cl`` command line: evolve, resume, info, replay, devices, config.
 
-Errors a user can cause (bad config, unknown device) print one line on
-stderr and exit with code 2, without a traceback.
+Errors a user can cause (bad config, unknown device, missing, truncated or
+corrupt run file, existing output) print one line on stderr and exit with
+code 2, without a traceback, and overwrite nothing.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import signal
 import sys
+import threading
 
 from . import __version__
 from .config import Config, field_docs
 
 EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+
+
+class _Interrupted(Exception):
+    pass
+
+
+def _on_signal(signum, frame):  # SIGTERM: stop like Ctrl-C; the run file keeps the last whole generation
+    raise _Interrupted()
+
+
+def _num(x) -> str:
+    return "nan" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.4g}"
+
+
+def _progress(total: int, start: int, quiet: bool):
+    """``on_generation`` callback with a tqdm bar over generations and one line each."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, initial=start, unit="gen", disable=quiet, dynamic_ncols=True, file=sys.stderr)
+
+    def report(g, s):
+        bar.update(1)
+        line = (f"gen {g:4d}  best distance {_num(s['best_distance']):>8}  best fitness {_num(s['best_fitness']):>8}"
+                f"  median fitness {_num(s['median_fitness']):>6}  swimmers {s['swimmers']:3d}"
+                f"  {s['total']:.1f} s (develop {s['develop']:.1f}, swim {s['swim']:.1f})")
+        if quiet:
+            print(line, flush=True)
+        else:
+            bar.write(line)
+
+    return bar, report
+
+
+def _load_config(args) -> Config:
+    cfg = Config.from_toml(args.config) if args.config else Config()
+    es = {k: v for k, v in (("generations", args.generations), ("mu", args.mu), ("lam", args.lam)) if v is not None}
+    over = {}
+    if es:
+        over["es"] = es
+    if args.precision:
+        over["swim"] = {"precision": args.precision}
+    return cfg.replace(**over) if over else cfg
+
+
+def _evolve(args) -> int:
+    from .evolution import evolve
+
+    from pathlib import Path
+
+    from .runfile import RunFileError
+
+    cfg = _load_config(args)
+    out = args.out or f"run-seed{args.seed}.h5"
+    if Path(out).exists() and not args.force:
+        raise RunFileError(f"{out} exists; choose another --out or pass --force to overwrite it")
+    bar, report = _progress(cfg.es.generations, 0, args.quiet)
+    with bar:
+        done = evolve(out, cfg, args.seed, device=args.device, force=args.force, on_generation=report)
+    print(f"{out}: {done} generations")
+    return 0
+
+
+def _resume(args) -> int:
+    from . import runfile
+    from .evolution import resume
+
+    info = runfile.read_info(args.run)
+    until = args.generations if args.generations is not None else info.config.es.generations
+    bar, report = _progress(until, info.generations_done, args.quiet)
+    with bar:
+        done = resume(args.run, until, device=args.device, on_generation=report)
+    print(f"{args.run}: {done} generations")
+    return 0
+
+
+def _floats(a) -> list:
+    return [None if math.isnan(float(x)) else float(x) for x in a]
+
+
+def _info(args) -> int:
+    from . import runfile
+
+    info = runfile.read_info(args.run)
+    h = info.history
+    if args.json:
+        print(json.dumps({
+            "path": str(info.path), "generations_done": info.generations_done, "seed": info.seed,
+            "device": info.device, "package_version": info.version, "config": info.config.to_dict(),
+            "best_fitness": _floats(h["best_fitness"]), "best_distance": _floats(h["best_distance"]),
+            "median_fitness": _floats(h["median_fitness"]), "swimmers": [int(x) for x in h["swimmers"]],
+            "seconds_total": _floats(h["seconds_total"])}))
+        return 0
+    es = info.config.es
+    print(f"{info.path}: animat-cl {info.version} run, seed {info.seed}, device {info.device}")
+    print(f"  mu {es.mu}, lambda {es.lam}; {info.generations_done} of {es.generations} generations done")
+    if info.generations_done:
+        g = info.generations_done - 1
+        print(f"  last generation {g}: best fitness {_num(h['best_fitness'][g])}, "
+              f"best distance {_num(h['best_distance'][g])}, swimmers {int(h['swimmers'][g])}")
+        print(f"  seconds per generation: mean {h['seconds_total'].mean():.1f} "
+              f"(develop {h['seconds_develop'].mean():.1f}, swim {h['seconds_swim'].mean():.1f})")
+    return 0
+
+
+def _replay(args) -> int:
+    from . import runfile
+    from .development import develop
+    from .evaluator import Evaluator
+    from .morphology import build_body
+
+    config, _ = runfile.read_config(args.run)
+    done = runfile.read_info(args.run).generations_done
+    gen = done - 1 if args.generation is None else args.generation
+    genome, seed, fitness, stored = runfile.read_best(args.run, gen)
+    body, case = build_body(develop(genome, config), config, seed)
+    recomputed = float("nan")
+    if body is not None:
+        recomputed = float(Evaluator(config, device=args.device).evaluate([body]).distance[0])
+    same = (math.isnan(stored) and math.isnan(recomputed)) or stored == recomputed
+    if args.json:
+        print(json.dumps({"generation": gen, "case": case, "stored_fitness": fitness,
+                          "stored_distance": None if math.isnan(stored) else stored,
+                          "recomputed_distance": None if math.isnan(recomputed) else recomputed, "identical": same}))
+    else:
+        print(f"generation {gen}: case {case}, stored distance {_num(stored)}, recomputed {_num(recomputed)}"
+              f" ({'identical' if same else 'DIFFERENT'})")
+    return 0
 
 
 def _devices(args) -> int:
@@ -23,9 +154,10 @@ def _devices(args) -> int:
     devices = list_devices()
     if args.json:
         print(json.dumps([label for label, _ in devices]))
-    elif not devices:
+        return 0
+    if not devices:
         print("no OpenCL device found (pip install pocl-binary-distribution gives a CPU device)")
-    for label, dev in devices if not args.json else []:
+    for label, dev in devices:
         print(f"{label}  (compute units {dev.max_compute_units}, fp64 {'yes' if dev.double_fp_config else 'no'})")
     return 0
 
@@ -45,9 +177,43 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="animat-cl", description="GRN-grown spring-mass swimmers, swum in OpenCL.")
     ap.add_argument("--version", action="version", version=f"animat-cl {__version__}")
     sub = ap.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("evolve", help="run the paper's evolution (mu 45, lambda 300, 1000 generations)")
+    p.add_argument("--config", help="config TOML (defaults: the paper's)")
+    p.add_argument("--generations", type=int, help="generations, counting the random generation 0")
+    p.add_argument("--mu", type=int)
+    p.add_argument("--lambda", dest="lam", type=int)
+    p.add_argument("--seed", type=int, default=1, help="run seed (default 1)")
+    p.add_argument("--device", help="OpenCL device: pocl, cpu, gpu, P:D or part of a name (animat-cl devices)")
+    p.add_argument("--precision", choices=("float64", "float32"))
+    p.add_argument("--out", help="run file (default run-seed<S>.h5)")
+    p.add_argument("--force", action="store_true", help="overwrite an existing run file")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, plain lines")
+    p.set_defaults(func=_evolve)
+
+    p = sub.add_parser("resume", help="continue a run from its last complete generation")
+    p.add_argument("run")
+    p.add_argument("--generations", type=int, help="total generations to reach (default: the run's config)")
+    p.add_argument("--device")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=_resume)
+
+    p = sub.add_parser("info", help="summary of a run file")
+    p.add_argument("run")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_info)
+
+    p = sub.add_parser("replay", help="re-develop and re-swim the best individual of a generation")
+    p.add_argument("run")
+    p.add_argument("--generation", type=int, help="default: the last")
+    p.add_argument("--device")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_replay)
+
     p = sub.add_parser("devices", help="list the OpenCL devices (for --device / PYOPENCL_CTX)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_devices)
+
     p = sub.add_parser("config", help="print the default (or a file's) configuration as TOML")
     p.add_argument("file", nargs="?", help="a config TOML to check and print in full")
     p.add_argument("--docs", action="store_true", help="one line per field with its description")
@@ -57,11 +223,20 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    main_thread = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGTERM, _on_signal) if main_thread else None
     try:
         return args.func(args)
-    except ValueError as e:  # bad config, bad device, bad input: one clear line
+    except ValueError as e:  # bad config, device, run file or input: one clear line
         print(f"animat-cl: error: {e}", file=sys.stderr)
         return EXIT_USAGE
+    except (KeyboardInterrupt, _Interrupted):
+        print("animat-cl: interrupted; the run file holds every finished generation "
+              "(continue with: animat-cl resume RUN.h5)", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, old)
 
 
 if __name__ == "__main__":

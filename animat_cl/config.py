@@ -195,6 +195,29 @@ class FitnessConfig(_Section):
 
 
 @dataclass(frozen=True)
+class ESConfig(_Section):
+    """The evolution strategy, paper Table 3 and MODEL.md section 8."""
+
+    _name = "es"
+    mu: int = _f(45, "parents per generation", lo=1)
+    lam: int = _f(300, "offspring per generation (lambda)", lo=1)
+    elitists: int = _f(3, "best of parents and offspring that survive before the best offspring fill up to mu", lo=0)
+    generations: int = _f(1000, "generations to run, counting the random generation 0", lo=1)
+    sigma_init: float = _f(0.05, "initial mutation step size", lo=0.0, lo_open=True)
+    sigma_min: float = _f(1e-4, "lower bound of the self-adapted step size (paper Table 3: sigma)", lo=0.0)
+    p_dup: float = _f(0.05, "probability per offspring of duplicating a random unit", lo=0.0, hi=1.0)
+    p_trans: float = _f(0.03, "probability per offspring of moving a random unit", lo=0.0, hi=1.0)
+    p_del: float = _f(0.02, "probability per offspring of deleting a random unit", lo=0.0, hi=1.0)
+
+    def __post_init__(self):
+        super().__post_init__()
+        if self.elitists > self.mu:
+            raise ValueError(f"config es.elitists = {self.elitists} is more than es.mu = {self.mu}")
+        if self.mu > self.lam:
+            raise ValueError(f"config es.mu = {self.mu} is more than es.lam = {self.lam}: not enough offspring to select from")
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration; one attribute per concern."""
 
@@ -205,6 +228,7 @@ class Config:
     grn: GRNConfig = field(default_factory=GRNConfig)
     dev: DevConfig = field(default_factory=DevConfig)
     fitness: FitnessConfig = field(default_factory=FitnessConfig)
+    es: ESConfig = field(default_factory=ESConfig)
 
     @classmethod
     def sections(cls) -> dict[str, type]:

@@ -1,0 +1,115 @@
+"""The evolution strategy as ask/tell on an explicit state (MODEL.md section 8).
+
+(mu, lambda) with elitists: the next parents are the ``es.elitists`` best of
+parents and offspring together, then the best offspring up to mu.  Each
+offspring copies a uniformly drawn parent, self-adapts its step size
+log-normally, mutates every real value, then may get a duplicated, moved or
+deleted unit.  Every individual carries a 64-bit eval seed; elitists keep
+their fitness and are not re-evaluated.  NaN fitness ranks worst.
+
+All randomness comes from the run's own numpy PCG64 generator, whose state
+is part of ``ESState`` (and of every checkpoint).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .config import Config
+from .genome import Genome, delete, duplicate, mutate, transpose
+
+
+@dataclass
+class Population:
+    """Individuals as parallel lists/arrays: genomes (n,), sigma (n,) float64,
+    seed (n,) uint64 eval seeds, and once evaluated fitness, distance (float64),
+    case (str) and n_cells (int64)."""
+
+    genomes: list
+    sigma: np.ndarray
+    seed: np.ndarray
+    fitness: np.ndarray = field(default=None)
+    distance: np.ndarray = field(default=None)
+    case: np.ndarray = field(default=None)
+    n_cells: np.ndarray = field(default=None)
+
+    def __len__(self) -> int:
+        return len(self.genomes)
+
+    def take(self, idx) -> "Population":
+        idx = np.asarray(idx, np.int64)
+        pick = (lambda a: None if a is None else a[idx])
+        return Population([self.genomes[i] for i in idx], self.sigma[idx], self.seed[idx], pick(self.fitness),
+                          pick(self.distance), pick(self.case), pick(self.n_cells))
+
+    @staticmethod
+    def concat(a: "Population", b: "Population") -> "Population":
+        cat = (lambda x, y: np.concatenate([x, y]))
+        return Population(a.genomes + b.genomes, cat(a.sigma, b.sigma), cat(a.seed, b.seed), cat(a.fitness, b.fitness),
+                          cat(a.distance, b.distance), cat(a.case, b.case), cat(a.n_cells, b.n_cells))
+
+
+@dataclass
+class ESState:
+    """generation: generations completed (0 = nothing evaluated yet);
+    parents: the current parents, best first (None before generation 0);
+    rng: the run's generator."""
+
+    generation: int
+    parents: Population | None
+    rng: np.random.Generator
+
+
+def new_state(seed: int) -> ESState:
+    return ESState(0, None, np.random.Generator(np.random.PCG64(seed)))
+
+
+def _seeds(rng: np.random.Generator, n: int) -> np.ndarray:
+    return rng.integers(0, 2**64, size=n, dtype=np.uint64)
+
+
+def ask(state: ESState, config: Config) -> Population:
+    """The next lambda offspring (generation 0: random genomes)."""
+    es, rng = config.es, state.rng
+    if state.parents is None:
+        genomes = [Genome.random(rng, config) for _ in range(es.lam)]
+        return Population(genomes, np.full(es.lam, es.sigma_init), _seeds(rng, es.lam))
+    parents = state.parents
+    genomes, sigmas = [], np.empty(es.lam)
+    for i in range(es.lam):
+        p = int(rng.integers(len(parents)))
+        child, sigmas[i] = mutate(parents.genomes[p], parents.sigma[p], rng, es.sigma_min)
+        if rng.random() < es.p_dup:
+            child = duplicate(child, rng)
+        if rng.random() < es.p_trans:
+            child = transpose(child, rng)
+        if rng.random() < es.p_del:
+            child = delete(child, rng, config.genome.min_units)
+        genomes.append(child)
+    return Population(genomes, sigmas, _seeds(rng, es.lam))
+
+
+def rank(fitness: np.ndarray) -> np.ndarray:
+    """Indices best first (lowest fitness); NaN ranks worst; ties keep order."""
+    key = np.where(np.isnan(fitness), np.inf, fitness)
+    return np.argsort(key, kind="stable")
+
+
+def tell(state: ESState, offspring: Population, config: Config) -> ESState:
+    """Select the next parents from the evaluated offspring (and the old parents' elite)."""
+    es = config.es
+    if offspring.fitness is None:
+        raise ValueError("tell: the offspring have not been evaluated")
+    if state.parents is None:
+        nxt = offspring.take(rank(offspring.fitness)[: es.mu])
+    else:
+        pool = Population.concat(state.parents, offspring)
+        elite = rank(pool.fitness)[: es.elitists]
+        n_par = len(state.parents)
+        taken = set(int(i) - n_par for i in elite if i >= n_par)
+        rest = [int(i) + n_par for i in rank(offspring.fitness) if int(i) not in taken][: es.mu - len(elite)]
+        chosen = np.r_[elite, rest].astype(np.int64)
+        nxt = pool.take(chosen[rank(pool.fitness[chosen])])  # best first
+    return ESState(state.generation + 1, nxt, state.rng)

@@ -1,0 +1,61 @@
+"""An evolution run: the generation loop joining ES, fitness and run file.
+
+``evolve`` starts a run file and ``resume`` continues one; both call
+``run_generations``, so a resumed run takes exactly the path an
+uninterrupted one would (the checkpoint holds the ES state and the run RNG).
+The CLI and the sweep call these functions.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__, es, runfile
+from .config import Config
+from .evaluator import Evaluator
+from .fitness import assess
+
+
+def run_generations(path, config: Config, evaluator, until: int, on_generation=None) -> int:
+    """Evaluate generations until ``until`` are done; returns the number done.
+
+    ``on_generation(generation, stats)`` is called after each generation is
+    safely on disk (``stats``: the row just written, see runfile.GEN_SCALARS).
+    """
+    state = runfile.load_state(path)
+    while state.generation < until:
+        t0 = time.perf_counter()
+        offspring = es.ask(state, config)
+        a = assess(offspring.genomes, offspring.seed, config, evaluator)
+        offspring.fitness, offspring.distance, offspring.case, offspring.n_cells = a.fitness, a.distance, a.case, a.n_cells
+        state = es.tell(state, offspring, config)
+        seconds = {"develop": a.seconds_develop, "build": a.seconds_build, "swim": a.seconds_swim,
+                   "total": time.perf_counter() - t0}
+        runfile.append_generation(path, offspring, state, seconds)
+        if on_generation is not None:
+            best = state.parents
+            on_generation(state.generation - 1, {
+                "best_fitness": float(best.fitness[0]), "best_distance": float(best.distance[0]),
+                "median_fitness": float(np.median(np.where(np.isnan(a.fitness), np.inf, a.fitness))),
+                "swimmers": int(np.isin(a.case, ("swim", "swim_cpg_unconnected")).sum()), **seconds})
+    return state.generation
+
+
+def evolve(path, config: Config, seed: int, device=None, force: bool = False, on_generation=None,
+           evaluator=None) -> int:
+    """A new run of ``config.es.generations`` generations into ``path``."""
+    evaluator = evaluator or Evaluator(config, device=device)
+    runfile.create(path, config, seed, evaluator.device_name, __version__, force=force)
+    return run_generations(path, config, evaluator, config.es.generations, on_generation)
+
+
+def resume(path, generations: int | None = None, device=None, on_generation=None, evaluator=None) -> int:
+    """Continue the run in ``path`` up to ``generations`` in total (default: its config's)."""
+    path = Path(path)
+    config, _ = runfile.read_config(path)
+    until = config.es.generations if generations is None else generations
+    evaluator = evaluator or Evaluator(config, device=device)
+    return run_generations(path, config, evaluator, until, on_generation)

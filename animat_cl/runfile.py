@@ -1,0 +1,268 @@
+"""The run file: one HDF5 file per evolution run (layout: docs/run-file.md).
+
+Crash safety: every change is made on a copy (``RUN.h5.tmp``), flushed,
+fsync'ed and moved over the run file with ``os.replace``, which is atomic.
+A kill at any instant leaves either the previous generation or the new one
+complete, never a half-written file.  The copy costs a few milliseconds per
+generation for the sizes of a 1000-generation run.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from .config import Config
+from .es import ESState, Population
+from .fitness import CASES
+from .genome import Genome
+
+FORMAT = "animat-cl run"
+FORMAT_VERSION = 1
+
+# Per generation, one row each: (name, dtype, unit/meaning)
+GEN_SCALARS = (
+    ("best_fitness", "f8", "fitness of the best parent after selection (minimised)"),
+    ("median_fitness", "f8", "median fitness of the generation's offspring"),
+    ("best_distance", "f8", "swim distance of the best parent (NaN if it did not swim), body units"),
+    ("swimmers", "i4", "offspring that swam (cases swim, swim_cpg_unconnected)"),
+    ("sigma_min", "f8", "smallest offspring step size"),
+    ("sigma_median", "f8", "median offspring step size"),
+    ("sigma_max", "f8", "largest offspring step size"),
+    ("seconds_develop", "f8", "wall time developing the offspring, s"),
+    ("seconds_build", "f8", "wall time building their bodies, s"),
+    ("seconds_swim", "f8", "wall time of the swim launch, s"),
+    ("seconds_total", "f8", "wall time of the whole generation, s"),
+)
+GEN_ROWS = (
+    ("fitness", "f8", "fitness of every offspring (minimised)"),
+    ("distance", "f8", "swim distance of every offspring (NaN: not swum or diverged), body units"),
+    ("case", "u1", "fitness case code of every offspring, index into attribute 'cases'"),
+    ("n_cells", "i4", "cells after development of every offspring"),
+)
+
+
+class RunFileError(ValueError):
+    """A run file that is missing, truncated, corrupt or not an animat-cl run."""
+
+
+@dataclass
+class RunInfo:
+    """What the run file says about itself (``read_info``)."""
+
+    path: Path
+    config: Config
+    seed: int
+    device: str
+    version: str
+    generations_done: int
+    history: dict  # name -> (G,) array of the GEN_SCALARS
+
+
+# ------------------------------------------------------------------ genomes
+
+def _write_genomes(g: h5py.Group, genomes: list) -> None:
+    lens = np.array([len(x) for x in genomes], np.int64)
+    g.create_dataset("offsets", data=np.r_[0, np.cumsum(lens)].astype(np.int64))
+    g.create_dataset("kinds", data=np.concatenate([x.kinds for x in genomes]) if genomes else np.zeros(0, np.int8))
+    g.create_dataset("values", data=np.concatenate([x.values for x in genomes]) if genomes else np.zeros((0, 6)))
+    g.attrs["about"] = "genomes i: kinds[offsets[i]:offsets[i+1]] (int8 kind codes), values[...] (n, 6) in [0, 1]"
+
+
+def _read_genomes(g: h5py.Group) -> list:
+    off, kinds, values = g["offsets"][()], g["kinds"][()], g["values"][()]
+    return [Genome(kinds[a:b], values[a:b]) for a, b in zip(off[:-1], off[1:])]
+
+
+def _write_population(g: h5py.Group, pop: Population) -> None:
+    _write_genomes(g.create_group("genomes"), pop.genomes)
+    g.create_dataset("sigma", data=pop.sigma)
+    g.create_dataset("seed", data=pop.seed.astype(np.uint64))
+    g.create_dataset("fitness", data=pop.fitness)
+    g.create_dataset("distance", data=pop.distance)
+    g.create_dataset("case", data=np.array([CASES.index(c) for c in pop.case], np.uint8))
+    g.create_dataset("n_cells", data=pop.n_cells.astype(np.int64))
+
+
+def _read_population(g: h5py.Group) -> Population:
+    return Population(_read_genomes(g["genomes"]), g["sigma"][()], g["seed"][()].astype(np.uint64),
+                      g["fitness"][()], g["distance"][()], np.array([CASES[i] for i in g["case"][()]], object),
+                      g["n_cells"][()])
+
+
+# ------------------------------------------------------------ file handling
+
+def _atomic(path: Path, fill, copy_from: Path | None = None) -> None:
+    """Write ``path`` by filling a temporary copy and renaming it over ``path``."""
+    tmp = path.with_name(path.name + ".tmp")
+    if copy_from is not None:
+        shutil.copyfile(copy_from, tmp)
+    try:
+        # persistent free-space tracking: the replaced checkpoint's space is reused,
+        # so the file grows with the history only
+        kw = {} if copy_from is not None else {"fs_strategy": "fsm", "fs_persist": True}
+        with h5py.File(tmp, "a" if copy_from is not None else "w", **kw) as f:
+            fill(f)
+            f.flush()
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def _open(path: Path) -> h5py.File:
+    path = Path(path)
+    if not path.exists():
+        raise RunFileError(f"run file {path} does not exist")
+    try:
+        f = h5py.File(path, "r")
+    except OSError as e:
+        raise RunFileError(f"run file {path} is truncated or corrupt (HDF5 cannot open it: {e})") from None
+    if f.attrs.get("format") != FORMAT:
+        f.close()
+        raise RunFileError(f"{path} is an HDF5 file but not an animat-cl run file")
+    return f
+
+
+def create(path, config: Config, seed: int, device: str, version: str, force: bool = False) -> None:
+    """A new run file with no generation yet; refuses to replace a file unless ``force``."""
+    path = Path(path)
+    if path.exists() and not force:
+        raise RunFileError(f"{path} exists; choose another --out or pass --force to overwrite it")
+
+    def fill(f):
+        f.attrs.update({"format": FORMAT, "format_version": FORMAT_VERSION, "package_version": version,
+                        "seed": int(seed), "device": device, "config_toml": config.to_toml(),
+                        "generations_done": 0, "cases": json.dumps(CASES)})
+        c = f.create_group("config")
+        c.attrs["about"] = "every config field as an attribute 'section.key'; the same as the root attribute config_toml"
+        for sec, values in config.to_dict().items():
+            for key, value in values.items():
+                c.attrs[f"{sec}.{key}"] = value
+        gen = f.create_group("generations")
+        gen.attrs["about"] = "one row per generation (generation 0 = the random initial offspring)"
+        lam = config.es.lam
+        for name, dt, about in GEN_SCALARS:
+            gen.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dt, chunks=(256,)).attrs["about"] = about
+        for name, dt, about in GEN_ROWS:
+            d = gen.create_dataset(name, shape=(0, lam), maxshape=(None, lam), dtype=dt, chunks=(16, lam))
+            d.attrs["about"] = about
+        gen["case"].attrs["cases"] = json.dumps(CASES)
+        best = f.create_group("best")
+        best.attrs["about"] = "the best parent after each generation's selection (row g = generation g)"
+        for name, dt in (("sigma", "f8"), ("seed", "u8"), ("fitness", "f8"), ("distance", "f8"), ("n_cells", "i8")):
+            best.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dt, chunks=(256,))
+        bg = best.create_group("genomes")
+        bg.create_dataset("offsets", data=np.zeros(1, np.int64), maxshape=(None,), chunks=(256,))
+        bg.create_dataset("kinds", shape=(0,), maxshape=(None,), dtype="i1", chunks=(4096,))
+        bg.create_dataset("values", shape=(0, 6), maxshape=(None, 6), dtype="f8", chunks=(4096, 6))
+        bg.attrs["about"] = "genome g: kinds[offsets[g]:offsets[g+1]], values[offsets[g]:offsets[g+1]]"
+
+    _atomic(path, fill)
+
+
+def _append(ds: h5py.Dataset, rows) -> None:
+    rows = np.asarray(rows, dtype=ds.dtype)
+    n = ds.shape[0]
+    ds.resize(n + len(rows), axis=0)
+    ds[n:] = rows
+
+
+def append_generation(path, offspring: Population, state: ESState, seconds: dict) -> None:
+    """Add one evaluated generation and the checkpoint after it, atomically."""
+    path = Path(path)
+    best = state.parents.take([0])
+    fit = offspring.fitness
+    swum = np.isin(offspring.case, ("swim", "swim_cpg_unconnected"))
+    stats = {
+        "best_fitness": best.fitness[0], "median_fitness": np.nanmedian(np.where(np.isnan(fit), np.inf, fit)),
+        "best_distance": best.distance[0], "swimmers": int(swum.sum()),
+        "sigma_min": offspring.sigma.min(), "sigma_median": np.median(offspring.sigma),
+        "sigma_max": offspring.sigma.max(), **{f"seconds_{k}": v for k, v in seconds.items()},
+    }
+
+    def fill(f):
+        gen = f["generations"]
+        done = int(f.attrs["generations_done"])
+        if done != state.generation - 1:
+            raise RunFileError(f"{path}: holds {done} generations, cannot append generation {state.generation - 1}")
+        for name, _, _ in GEN_SCALARS:
+            _append(gen[name], [stats[name]])
+        _append(gen["fitness"], [offspring.fitness])
+        _append(gen["distance"], [offspring.distance])
+        _append(gen["case"], [[CASES.index(c) for c in offspring.case]])
+        _append(gen["n_cells"], [offspring.n_cells])
+        b = f["best"]
+        for name in ("sigma", "seed", "fitness", "distance", "n_cells"):
+            _append(b[name], getattr(best, name))
+        g = best.genomes[0]
+        bg = b["genomes"]
+        _append(bg["kinds"], g.kinds)
+        _append(bg["values"], g.values)
+        _append(bg["offsets"], [bg["offsets"][-1] + len(g)])
+        if "checkpoint" in f:
+            del f["checkpoint"]
+        cp = f.create_group("checkpoint")
+        cp.attrs["about"] = "the ES state after the last generation: resume starts from here"
+        cp.attrs["generation"] = state.generation
+        cp.attrs["rng_state"] = json.dumps(state.rng.bit_generator.state)
+        _write_population(cp.create_group("parents"), state.parents)
+        f.attrs["generations_done"] = state.generation
+
+    _atomic(path, fill, copy_from=path)
+
+
+def read_config(path) -> tuple[Config, int]:
+    with _open(path) as f:
+        try:
+            return Config.from_toml_text(f.attrs["config_toml"]), int(f.attrs["seed"])
+        except (KeyError, ValueError) as e:
+            raise RunFileError(f"run file {path}: unreadable config ({e})") from None
+
+
+def read_info(path) -> RunInfo:
+    path = Path(path)
+    config, seed = read_config(path)
+    with _open(path) as f:
+        try:
+            done = int(f.attrs["generations_done"])
+            hist = {name: f["generations"][name][:done] for name, _, _ in GEN_SCALARS}
+            return RunInfo(path, config, seed, str(f.attrs["device"]), str(f.attrs["package_version"]), done, hist)
+        except (KeyError, OSError, ValueError) as e:
+            raise RunFileError(f"run file {path} is incomplete or corrupt: {e}") from None
+
+
+def load_state(path) -> ESState:
+    """The checkpoint as an ``ESState`` (``generation`` 0 and no parents for a fresh file)."""
+    config, seed = read_config(path)
+    with _open(path) as f:
+        try:
+            if int(f.attrs["generations_done"]) == 0:
+                from .es import new_state
+                return new_state(seed)
+            cp = f["checkpoint"]
+            rng = np.random.Generator(np.random.PCG64())
+            rng.bit_generator.state = json.loads(cp.attrs["rng_state"])
+            return ESState(int(cp.attrs["generation"]), _read_population(cp["parents"]), rng)
+        except (KeyError, OSError, ValueError) as e:
+            raise RunFileError(f"run file {path}: checkpoint unreadable ({e})") from None
+
+
+def read_best(path, generation: int) -> tuple[Genome, int, float, float]:
+    """(genome, eval seed, fitness, distance) of the best individual of ``generation``."""
+    with _open(path) as f:
+        done = int(f.attrs["generations_done"])
+        if not 0 <= generation < done:
+            raise RunFileError(f"run file {path} has generations 0..{done - 1}; no generation {generation}")
+        b = f["best"]
+        off = b["genomes"]["offsets"][generation:generation + 2]
+        g = Genome(b["genomes"]["kinds"][off[0]:off[1]], b["genomes"]["values"][off[0]:off[1]])
+        return g, int(b["seed"][generation]), float(b["fitness"][generation]), float(b["distance"][generation])
