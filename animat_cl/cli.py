@@ -1,4 +1,4 @@
-"""The ``animat-cl`` command line: evolve, resume, info, replay, devices, config.
+"""The ``animat-cl`` command line: evolve, resume, info, replay, plot, devices, config.
 
 Errors a user can cause (bad config, unknown device, missing, truncated or
 corrupt run file, existing output) print one line on stderr and exit with
@@ -74,9 +74,12 @@ def _evolve(args) -> int:
     out = args.out or f"run-seed{args.seed}.h5"
     if Path(out).exists() and not args.force:
         raise RunFileError(f"{out} exists; choose another --out or pass --force to overwrite it")
+    from .evaluator import Evaluator
+
+    evaluator = Evaluator(cfg, device=args.device)  # device errors before any output
     bar, report = _progress(cfg.es.generations, 0, args.quiet)
     with bar:
-        done = evolve(out, cfg, args.seed, device=args.device, force=args.force, on_generation=report)
+        done = evolve(out, cfg, args.seed, force=args.force, on_generation=report, evaluator=evaluator)
     print(f"{out}: {done} generations")
     return 0
 
@@ -85,11 +88,15 @@ def _resume(args) -> int:
     from . import runfile
     from .evolution import resume
 
+    from .evaluator import Evaluator
+
     info = runfile.read_info(args.run)
+    runfile.load_state(args.run)  # a broken checkpoint fails here, before any output
     until = args.generations if args.generations is not None else info.config.es.generations
+    evaluator = Evaluator(info.config, device=args.device)
     bar, report = _progress(until, info.generations_done, args.quiet)
     with bar:
-        done = resume(args.run, until, device=args.device, on_generation=report)
+        done = resume(args.run, until, on_generation=report, evaluator=evaluator)
     print(f"{args.run}: {done} generations")
     return 0
 
@@ -145,6 +152,24 @@ def _replay(args) -> int:
     else:
         print(f"generation {gen}: case {case}, stored distance {_num(stored)}, recomputed {_num(recomputed)}"
               f" ({'identical' if same else 'DIFFERENT'})")
+    return 0
+
+
+def _plot(args) -> int:
+    from . import runfile
+    from .plots import plot_runs
+
+    for path in args.runs:  # check every file before drawing anything
+        runfile.read_info(path)
+    gens = None
+    if args.generations:
+        try:
+            gens = [int(x) for x in args.generations.split(",") if x.strip()]
+        except ValueError:
+            raise ValueError(f"--generations must be a comma-separated list of integers, got {args.generations!r}")
+    written = plot_runs(args.runs, out_dir=args.out, generations=gens, device=args.device)
+    for name, path in written.items():
+        print(f"{name}: {path}")
     return 0
 
 
@@ -209,6 +234,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--device")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_replay)
+
+    p = sub.add_parser("plot", help="the paper's figures and a swim animation from run files")
+    p.add_argument("runs", nargs="+", help="run files; several are overlaid in fitness.png, the first is drawn")
+    p.add_argument("--out", help="output folder (default: next to the first run file)")
+    p.add_argument("--generations", help="comma-separated generations for morphology.png, e.g. 90,200,400,999")
+    p.add_argument("--device")
+    p.set_defaults(func=_plot)
 
     p = sub.add_parser("devices", help="list the OpenCL devices (for --device / PYOPENCL_CTX)")
     p.add_argument("--json", action="store_true")

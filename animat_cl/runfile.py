@@ -67,12 +67,21 @@ class RunInfo:
 
 # ------------------------------------------------------------------ genomes
 
+GENOME_ABOUT = {
+    "offsets": "genome i is rows offsets[i]:offsets[i+1] of kinds and values",
+    "kinds": "unit kind codes: RU=0, TF=1, DIV=2, DIE=3, NEURON=4, OTHER=5",
+    "values": "unit values (n, 6) in [0, 1], unused columns zero",
+}
+
+
 def _write_genomes(g: h5py.Group, genomes: list) -> None:
     lens = np.array([len(x) for x in genomes], np.int64)
     g.create_dataset("offsets", data=np.r_[0, np.cumsum(lens)].astype(np.int64))
     g.create_dataset("kinds", data=np.concatenate([x.kinds for x in genomes]) if genomes else np.zeros(0, np.int8))
     g.create_dataset("values", data=np.concatenate([x.values for x in genomes]) if genomes else np.zeros((0, 6)))
     g.attrs["about"] = "genomes i: kinds[offsets[i]:offsets[i+1]] (int8 kind codes), values[...] (n, 6) in [0, 1]"
+    for name, about in GENOME_ABOUT.items():
+        g[name].attrs["about"] = about
 
 
 def _read_genomes(g: h5py.Group) -> list:
@@ -80,14 +89,24 @@ def _read_genomes(g: h5py.Group) -> list:
     return [Genome(kinds[a:b], values[a:b]) for a, b in zip(off[:-1], off[1:])]
 
 
+POP_ABOUT = {
+    "sigma": "self-adapted mutation step size",
+    "seed": "64-bit eval seed (body building and swim)",
+    "fitness": "fitness (minimised)",
+    "distance": "swim distance, body units (NaN: not swum or diverged)",
+    "case": "fitness case code, index into the root attribute 'cases'",
+    "n_cells": "cells after development",
+}
+
+
 def _write_population(g: h5py.Group, pop: Population) -> None:
+    g.attrs["about"] = "individuals, best first; genomes/ holds their genomes"
     _write_genomes(g.create_group("genomes"), pop.genomes)
-    g.create_dataset("sigma", data=pop.sigma)
-    g.create_dataset("seed", data=pop.seed.astype(np.uint64))
-    g.create_dataset("fitness", data=pop.fitness)
-    g.create_dataset("distance", data=pop.distance)
-    g.create_dataset("case", data=np.array([CASES.index(c) for c in pop.case], np.uint8))
-    g.create_dataset("n_cells", data=pop.n_cells.astype(np.int64))
+    data = {"sigma": pop.sigma, "seed": pop.seed.astype(np.uint64), "fitness": pop.fitness,
+            "distance": pop.distance, "case": np.array([CASES.index(c) for c in pop.case], np.uint8),
+            "n_cells": pop.n_cells.astype(np.int64)}
+    for name, values in data.items():
+        g.create_dataset(name, data=values).attrs["about"] = POP_ABOUT[name]
 
 
 def _read_population(g: h5py.Group) -> Population:
@@ -101,9 +120,9 @@ def _read_population(g: h5py.Group) -> Population:
 def _atomic(path: Path, fill, copy_from: Path | None = None) -> None:
     """Write ``path`` by filling a temporary copy and renaming it over ``path``."""
     tmp = path.with_name(path.name + ".tmp")
-    if copy_from is not None:
-        shutil.copyfile(copy_from, tmp)
     try:
+        if copy_from is not None:
+            shutil.copyfile(copy_from, tmp)
         # persistent free-space tracking: the replaced checkpoint's space is reused,
         # so the file grows with the history only
         kw = {} if copy_from is not None else {"fs_strategy": "fsm", "fs_persist": True}
@@ -122,14 +141,28 @@ def _open(path: Path) -> h5py.File:
     path = Path(path)
     if not path.exists():
         raise RunFileError(f"run file {path} does not exist")
+    if not path.is_file():
+        raise RunFileError(f"run file {path} is not a file")
     try:
         f = h5py.File(path, "r")
     except OSError as e:
-        raise RunFileError(f"run file {path} is truncated or corrupt (HDF5 cannot open it: {e})") from None
-    if f.attrs.get("format") != FORMAT:
+        raise RunFileError(f"run file {path} is truncated or corrupt (HDF5 cannot open it: {_one_line(e)})") from None
+    try:
+        fmt = f.attrs.get("format")
+    except (KeyError, OSError) as e:  # a damaged object header
+        f.close()
+        raise RunFileError(f"run file {path} is corrupt (root attributes unreadable: {_one_line(e)})") from None
+    if fmt != FORMAT:
         f.close()
         raise RunFileError(f"{path} is an HDF5 file but not an animat-cl run file")
     return f
+
+
+def _one_line(e: Exception) -> str:
+    return " ".join(str(e).split())
+
+
+READ_ERRORS = (KeyError, OSError, ValueError, IndexError, TypeError)
 
 
 def create(path, config: Config, seed: int, device: str, version: str, force: bool = False) -> None:
@@ -159,12 +192,15 @@ def create(path, config: Config, seed: int, device: str, version: str, force: bo
         best = f.create_group("best")
         best.attrs["about"] = "the best parent after each generation's selection (row g = generation g)"
         for name, dt in (("sigma", "f8"), ("seed", "u8"), ("fitness", "f8"), ("distance", "f8"), ("n_cells", "i8")):
-            best.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dt, chunks=(256,))
+            d = best.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dt, chunks=(256,))
+            d.attrs["about"] = POP_ABOUT[name]
         bg = best.create_group("genomes")
         bg.create_dataset("offsets", data=np.zeros(1, np.int64), maxshape=(None,), chunks=(256,))
         bg.create_dataset("kinds", shape=(0,), maxshape=(None,), dtype="i1", chunks=(4096,))
         bg.create_dataset("values", shape=(0, 6), maxshape=(None, 6), dtype="f8", chunks=(4096, 6))
         bg.attrs["about"] = "genome g: kinds[offsets[g]:offsets[g+1]], values[offsets[g]:offsets[g+1]]"
+        for name, about in GENOME_ABOUT.items():
+            bg[name].attrs["about"] = about
 
     _atomic(path, fill)
 
@@ -224,8 +260,8 @@ def read_config(path) -> tuple[Config, int]:
     with _open(path) as f:
         try:
             return Config.from_toml_text(f.attrs["config_toml"]), int(f.attrs["seed"])
-        except (KeyError, ValueError) as e:
-            raise RunFileError(f"run file {path}: unreadable config ({e})") from None
+        except READ_ERRORS as e:
+            raise RunFileError(f"run file {path}: unreadable config ({_one_line(e)})") from None
 
 
 def read_info(path) -> RunInfo:
@@ -236,8 +272,8 @@ def read_info(path) -> RunInfo:
             done = int(f.attrs["generations_done"])
             hist = {name: f["generations"][name][:done] for name, _, _ in GEN_SCALARS}
             return RunInfo(path, config, seed, str(f.attrs["device"]), str(f.attrs["package_version"]), done, hist)
-        except (KeyError, OSError, ValueError) as e:
-            raise RunFileError(f"run file {path} is incomplete or corrupt: {e}") from None
+        except READ_ERRORS as e:
+            raise RunFileError(f"run file {path} is incomplete or corrupt: {_one_line(e)}") from None
 
 
 def load_state(path) -> ESState:
@@ -252,8 +288,8 @@ def load_state(path) -> ESState:
             rng = np.random.Generator(np.random.PCG64())
             rng.bit_generator.state = json.loads(cp.attrs["rng_state"])
             return ESState(int(cp.attrs["generation"]), _read_population(cp["parents"]), rng)
-        except (KeyError, OSError, ValueError) as e:
-            raise RunFileError(f"run file {path}: checkpoint unreadable ({e})") from None
+        except READ_ERRORS as e:
+            raise RunFileError(f"run file {path}: checkpoint unreadable ({_one_line(e)})") from None
 
 
 def read_best(path, generation: int) -> tuple[Genome, int, float, float]:
@@ -262,7 +298,11 @@ def read_best(path, generation: int) -> tuple[Genome, int, float, float]:
         done = int(f.attrs["generations_done"])
         if not 0 <= generation < done:
             raise RunFileError(f"run file {path} has generations 0..{done - 1}; no generation {generation}")
-        b = f["best"]
-        off = b["genomes"]["offsets"][generation:generation + 2]
-        g = Genome(b["genomes"]["kinds"][off[0]:off[1]], b["genomes"]["values"][off[0]:off[1]])
-        return g, int(b["seed"][generation]), float(b["fitness"][generation]), float(b["distance"][generation])
+        try:
+            b = f["best"]
+            off = b["genomes"]["offsets"][generation:generation + 2]
+            g = Genome(b["genomes"]["kinds"][off[0]:off[1]], b["genomes"]["values"][off[0]:off[1]])
+            return g, int(b["seed"][generation]), float(b["fitness"][generation]), float(b["distance"][generation])
+        except READ_ERRORS as e:
+            raise RunFileError(f"run file {path}: best individual of generation {generation} unreadable "
+                               f"({_one_line(e)})") from None

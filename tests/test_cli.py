@@ -41,3 +41,313 @@ def test_devices_json_lists_pocl(capsys):
     assert main(["devices", "--json"]) == 0
     labels = json.loads(capsys.readouterr().out)
     assert any("Portable Computing Language" in label for label in labels)
+
+
+# ------------------------------------------------------ evolve, resume, info, replay
+# Small runs through the command line; the subprocess ones check what a user sees
+# (exit code, stdout/stderr, no traceback) and survive a SIGKILL.
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import pytest
+
+from animat_cl import runfile
+
+try:
+    from animat_cl.evaluator import list_devices
+
+    _HAS_DEVICE = bool(list_devices())
+except ImportError:  # pyopencl missing
+    _HAS_DEVICE = False
+
+needs_device = pytest.mark.skipif(not _HAS_DEVICE, reason="no OpenCL device")
+
+TINY_TOML = "[swim]\nt_sim = 8.0\n\n[dev]\nsteps = 7\n"
+# generations long enough (a few tenths of a second) to be killed in the middle of one
+SLOW_TOML = "[swim]\nt_sim = 40.0\n"
+HISTORY = ("best_fitness", "best_distance", "median_fitness", "swimmers")
+
+
+def cli(*args, timeout=180, cwd=None):
+    """``animat-cl ARGS`` in a fresh Python process."""
+    return subprocess.run([sys.executable, "-m", "animat_cl.cli", *map(str, args)], capture_output=True,
+                          text=True, timeout=timeout, cwd=cwd, check=False)
+
+
+def info_json(path) -> dict:
+    r = cli("info", path, "--json")
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout)
+
+
+def assert_user_error(r, *needles):
+    """Exit 2, one line on stderr naming ``needles``, no traceback."""
+    assert r.returncode == 2, (r.returncode, r.stdout, r.stderr)
+    assert "Traceback" not in r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr
+    assert lines[0].startswith("animat-cl: error: ")
+    for n in needles:
+        assert str(n) in lines[0], (n, lines[0])
+
+
+@pytest.fixture(scope="module")
+def cli_run(tmp_path_factory):
+    """A 3-generation run made by ``animat-cl evolve`` (mu 4, lambda 8, short swims)."""
+    if not _HAS_DEVICE:
+        pytest.skip("no OpenCL device")
+    d = tmp_path_factory.mktemp("cli")
+    (d / "tiny.toml").write_text(TINY_TOML)
+    run = d / "run.h5"
+    r = cli("evolve", "--config", d / "tiny.toml", "--generations", 3, "--mu", 4, "--lambda", 8, "--seed", 11,
+            "--out", run)
+    return run, r
+
+
+@needs_device
+def test_evolve_end_to_end(cli_run):
+    run, r = cli_run
+    assert r.returncode == 0, r.stderr
+    assert "Traceback" not in r.stderr
+    lines = r.stdout.strip().splitlines()
+    gen_lines = [line for line in lines if line.startswith("gen ")]
+    assert len(gen_lines) == 3, r.stdout
+    assert [int(line.split()[1]) for line in gen_lines] == [0, 1, 2]
+    assert lines[-1] == f"{run}: 3 generations"
+    info = info_json(run)
+    assert info["generations_done"] == 3
+    assert info["seed"] == 11
+    assert info["path"] == str(run)
+    for key in HISTORY + ("seconds_total",):
+        assert len(info[key]) == 3, key
+    cfg = Config.from_dict(info["config"])
+    assert (cfg.es.mu, cfg.es.lam, cfg.es.generations) == (4, 8, 3)
+    assert (cfg.swim.t_sim, cfg.dev.steps) == (8.0, 7)
+    assert cfg == runfile.read_config(run)[0]
+    # the printed lines show the stored history
+    for line, bf in zip(gen_lines, info["best_fitness"]):
+        assert f"best fitness {bf:.4g}".replace(" ", "") in line.replace(" ", "")
+    assert all(a >= b for a, b in zip(info["best_fitness"], info["best_fitness"][1:]))  # elitism
+
+
+@needs_device
+def test_info_text_summary(cli_run, capsys):
+    run, _ = cli_run
+    assert main(["info", str(run)]) == 0
+    out = capsys.readouterr().out
+    assert "seed 11" in out and "3 of 3 generations done" in out and "last generation 2" in out
+
+
+@needs_device
+def test_quiet_evolve_and_resume_in_process(tmp_path, capsys):
+    (tmp_path / "tiny.toml").write_text(TINY_TOML)
+    run = tmp_path / "run.h5"
+    assert main(["evolve", "--config", str(tmp_path / "tiny.toml"), "--generations", "2", "--mu", "4",
+                 "--lambda", "8", "--out", str(run), "--quiet"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert [line.split()[1] for line in out if line.startswith("gen ")] == ["0", "1"]
+    assert main(["resume", str(run), "--generations", "3", "--quiet"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert [line.split()[1] for line in out if line.startswith("gen ")] == ["2"]
+    assert out[-1] == f"{run}: 3 generations"
+    assert main(["resume", str(run), "--generations", "3", "--quiet"]) == 0  # nothing left to do
+    assert capsys.readouterr().out.strip() == f"{run}: 3 generations"
+    assert runfile.read_info(run).generations_done == 3
+
+
+@needs_device
+@pytest.mark.parametrize("which", ["last", 0])
+def test_replay_reproduces_the_stored_distance_exactly(cli_run, which):
+    run, _ = cli_run
+    args = ["replay", run, "--json"] + ([] if which == "last" else ["--generation", which])
+    r = cli(*args)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    gen = 2 if which == "last" else 0
+    assert out["generation"] == gen
+    _, _, fitness, distance = runfile.read_best(run, gen)
+    assert out["stored_fitness"] == fitness
+    assert out["stored_distance"] == distance  # the best of a 3-generation run has swum
+    assert out["recomputed_distance"] == out["stored_distance"]
+    assert out["identical"] is True
+    assert out["case"] in ("swim", "swim_cpg_unconnected")
+
+
+@needs_device
+def test_replay_of_a_generation_not_in_the_file_exits_2(cli_run, capsys):
+    run, _ = cli_run
+    assert main(["replay", str(run), "--generation", "3"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "generation 3" in err[0] and str(run) in err[0]
+
+
+@needs_device
+def test_sigkill_then_resume_gives_the_uninterrupted_history(tmp_path):
+    (tmp_path / "slow.toml").write_text(SLOW_TOML)
+    common = ["--config", tmp_path / "slow.toml", "--generations", 4, "--mu", 5, "--lambda", 30, "--seed", 3,
+              "--quiet"]
+    killed = tmp_path / "killed.h5"
+    proc = subprocess.Popen([sys.executable, "-m", "animat_cl.cli", "evolve", *map(str, common), "--out",
+                             str(killed)], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    try:
+        # 'gen    1 ...' is printed once generation 1 is on disk: generation 2 starts right after
+        deadline = time.monotonic() + 150
+        for line in proc.stdout:
+            if line.startswith("gen") and int(line.split()[1]) == 1:
+                break
+            assert time.monotonic() < deadline
+        else:
+            pytest.fail("the evolve process ended before generation 1")
+        os.kill(proc.pid, signal.SIGKILL)
+        assert proc.wait(timeout=30) == -signal.SIGKILL
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        proc.stdout.close()
+    # the file opens fine and holds whole generations only
+    with h5py.File(killed, "r") as f:
+        done = int(f.attrs["generations_done"])
+        assert f["generations/best_fitness"].shape == (done,)
+    assert done in (2, 3)
+    assert runfile.load_state(killed).generation == done
+    r = cli("resume", killed, "--generations", 4, "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip().splitlines()[-1] == f"{killed}: 4 generations"
+    fresh = tmp_path / "fresh.h5"
+    r = cli("evolve", *common, "--out", fresh)
+    assert r.returncode == 0, r.stderr
+    a, b = info_json(killed), info_json(fresh)
+    assert a["generations_done"] == b["generations_done"] == 4
+    for key in HISTORY:
+        assert a[key] == b[key], key
+    assert a["config"] == b["config"] and a["seed"] == b["seed"]
+    with h5py.File(killed, "r") as fa, h5py.File(fresh, "r") as fb:
+        for name in ("fitness", "distance", "case", "n_cells"):
+            assert (fa["generations"][name][()].tobytes() == fb["generations"][name][()].tobytes()), name
+        assert fa["checkpoint"].attrs["rng_state"] == fb["checkpoint"].attrs["rng_state"]
+
+
+@needs_device
+@pytest.mark.parametrize("command", ["info", "resume", "replay"])
+def test_truncated_run_file_exits_2_without_traceback(cli_run, tmp_path, command):
+    run, _ = cli_run
+    data = run.read_bytes()
+    bad = tmp_path / "truncated.h5"
+    bad.write_bytes(data[: len(data) // 2])
+    r = cli(command, bad)
+    assert_user_error(r, bad)
+    assert bad.read_bytes() == data[: len(data) // 2]  # resume wrote nothing
+    assert not bad.with_name(bad.name + ".tmp").exists()
+
+
+@pytest.mark.parametrize("command", ["info", "resume", "replay"])
+def test_missing_run_file_exits_2(tmp_path, command):
+    r = cli(command, tmp_path / "nope.h5")
+    assert_user_error(r, tmp_path / "nope.h5", "does not exist")
+    assert not (tmp_path / "nope.h5").exists()
+
+
+def test_not_a_run_file_exits_2(tmp_path, capsys):
+    path = tmp_path / "other.h5"
+    with h5py.File(path, "w") as f:
+        f["x"] = [1, 2, 3]
+    for command in ("info", "resume", "replay"):
+        assert main([command, str(path)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "not an animat-cl run file" in err[0] and str(path) in err[0]
+
+
+@needs_device
+def test_damaged_run_file_exits_2_without_traceback(cli_run, tmp_path):
+    import struct
+
+    run, _ = cli_run
+    data = bytearray(run.read_bytes())
+    root = struct.unpack("<Q", data[36:44])[0]  # superblock v2/v3: root object header address
+    data[root:root + 4] = b"XXXX"
+    bad = tmp_path / "damaged.h5"
+    bad.write_bytes(bytes(data))
+    assert_user_error(cli("info", bad), bad)
+
+
+@needs_device
+def test_evolve_onto_an_existing_file_exits_2_and_keeps_it(cli_run, tmp_path, capsys):
+    run, _ = cli_run
+    before = run.read_bytes()
+    assert main(["evolve", "--out", str(run), "--generations", "1", "--mu", "3", "--lambda", "3"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(run) in err[0] and "--force" in err[0]
+    assert run.read_bytes() == before
+    other = tmp_path / "other.txt"
+    other.write_text("not mine to overwrite")
+    assert main(["evolve", "--out", str(other), "--generations", "1"]) == 2
+    assert other.read_text() == "not mine to overwrite"
+    capsys.readouterr()
+
+
+def test_unknown_device_exits_2_and_writes_nothing(tmp_path, capsys):
+    out = tmp_path / "run.h5"
+    assert main(["evolve", "--out", str(out), "--device", "no-such-device-xyz", "--generations", "1",
+                 "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no-such-device-xyz" in err[0]
+    assert list(tmp_path.iterdir()) == []
+    # with --force over an existing file: the file stays as it was
+    out.write_bytes(b"old run")
+    assert main(["evolve", "--out", str(out), "--device", "no-such-device-xyz", "--force",
+                 "--generations", "1"]) == 2
+    assert out.read_bytes() == b"old run"
+    assert capsys.readouterr().err.strip().splitlines()[-1].startswith("animat-cl: error: unknown OpenCL device")
+
+
+def test_unknown_device_for_resume_and_replay_exits_2(cli_run, capsys):
+    run, _ = cli_run
+    before = run.read_bytes()
+    for command in ("resume", "replay"):
+        assert main([command, str(run), "--device", "no-such-device-xyz"] + (["--quiet"] if command == "resume"
+                                                                              else [])) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "no-such-device-xyz" in err[0], err
+    assert run.read_bytes() == before
+
+
+@pytest.mark.parametrize("command", ["evolve", "resume"])
+def test_unknown_device_error_is_the_only_stderr_line(cli_run, tmp_path, command):
+    run, _ = cli_run
+    args = (["evolve", "--out", tmp_path / "new.h5", "--generations", 1] if command == "evolve"
+            else ["resume", run, "--generations", 5])
+    r = cli(*args, "--device", "no-such-device-xyz")
+    assert_user_error(r, "no-such-device-xyz")
+
+
+@pytest.mark.parametrize("toml, needle", [("[swim]\nno_such_key = 1\n", "swim.no_such_key"),
+                                          ("[nosection]\nx = 1\n", "nosection"),
+                                          ("[es]\nmu = 10\nlam = 5\n", "es.mu"),
+                                          ("[swim\n", "not valid TOML")])
+def test_bad_config_for_evolve_exits_2_and_writes_nothing(tmp_path, capsys, toml, needle):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(toml)
+    out = tmp_path / "run.h5"
+    assert main(["evolve", "--config", str(bad), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and needle in err[0] and str(bad) in err[0]
+    assert not out.exists()
+
+
+def test_bad_command_line_values_exit_2(tmp_path, capsys):
+    out = tmp_path / "run.h5"
+    assert main(["evolve", "--out", str(out), "--mu", "0"]) == 2  # config range check
+    assert "es.mu" in capsys.readouterr().err
+    assert main(["evolve", "--out", str(out), "--mu", "9", "--lambda", "3"]) == 2
+    assert "es.mu" in capsys.readouterr().err
+    assert not out.exists()
+    with pytest.raises(SystemExit) as e:  # argparse: also exit 2
+        main(["evolve", "--generations", "many"])
+    assert e.value.code == 2
+    capsys.readouterr()
