@@ -152,6 +152,8 @@ class Evaluator:
         self.program = cl.Program(self.context, src).build(options=self.build_options())
         self.kernel = self.program.swim
         self.is_cpu = bool(self.device.type & cl.device_type.CPU)
+        self.max_launch_bytes = None  # None: launch_budget() from the device
+        self.last_launches = 0
 
     def build_options(self) -> list[str]:
         """Compiler options: precision, layout indices and the model constants."""
@@ -226,8 +228,28 @@ class Evaluator:
         self.queue.finish()
         return com.reshape(n_bodies, 4).astype(np.float64), status.reshape(n_bodies, 2), rec_host
 
+    def body_bytes(self, body: Body) -> int:
+        """Device memory one body needs in a launch, bytes (an upper estimate)."""
+        r = np.dtype(self.real).itemsize
+        n, s, b, k = body.n_cells, body.n_springs, len(body.ring), body.n_cpg
+        cell_w, cpg_w = SCRATCH[self.config.swim.integrator]
+        slots = 2 * s + b  # owned springs plus reactions and drags, padded below by a factor 2
+        mat = k * k * (1 if not np.any(body.cpg_phase) else 2 * r)
+        return int(r * (n * (4 + cell_w) + k * (2 + cpg_w + 3)) + 2 * slots * (4 + 4 + r + 2 * r) + 16 * b + mat + 256)
+
+    def launch_budget(self) -> int:
+        """Bytes one launch may use: a quarter of the device memory, at most one allocation."""
+        if self.max_launch_bytes is not None:
+            return int(self.max_launch_bytes)
+        return int(min(self.device.global_mem_size // 4, self.device.max_mem_alloc_size))
+
     def evaluate(self, bodies: list[Body]) -> SwimResult:
-        """Swim every body for t_sim in one launch; results in the given order."""
+        """Swim every body for t_sim; results in the given order.
+
+        One launch for the whole list, unless its buffers would exceed
+        ``launch_budget()``: then consecutive launches of as many bodies as
+        fit, transparently (every body's result is the same either way).
+        """
         bodies = list(bodies)
         for i, b in enumerate(bodies):
             if not isinstance(b, Body):
@@ -237,14 +259,27 @@ class Evaluator:
             return SwimResult(np.zeros(0), np.zeros(0, bool), np.zeros(0, np.int64), 0.0)
         # Largest first, so the last work-groups handed out are the short ones.
         order = np.argsort([-(b.n_cells + b.n_springs) for b in bodies], kind="stable")
-        batch = pack([bodies[i] for i in order], self.config)
-        com, status, _ = self._run(batch, 0)
-        dist = np.hypot(com[:, 2] - com[:, 0], com[:, 3] - com[:, 1])
-        diverged = status[:, 1] != 0
-        dist[diverged] = np.nan
-        out_d, out_v, out_s = np.empty_like(dist), np.empty(len(order), bool), np.empty(len(order), np.int64)
-        out_d[order], out_v[order], out_s[order] = dist, diverged, status[:, 0]
-        return SwimResult(out_d, out_v, out_s, time.perf_counter() - t0)
+        need = np.array([self.body_bytes(bodies[i]) for i in order])
+        budget = self.launch_budget()
+        if need.max() > budget:
+            raise ValueError(f"evaluate: a body needs {need.max()} bytes, more than one launch may use ({budget})")
+        starts, used = [0], 0
+        for i, nb in enumerate(need):  # greedy: a new launch when the next body would not fit
+            if used and used + nb > budget:
+                starts.append(i)
+                used = 0
+            used += nb
+        starts.append(len(order))
+        dist, diverged, steps = (np.empty(len(order)), np.empty(len(order), bool), np.empty(len(order), np.int64))
+        self.last_launches = len(starts) - 1
+        for a, b in zip(starts[:-1], starts[1:]):
+            idx = order[a:b]
+            com, status, _ = self._run(pack([bodies[i] for i in idx], self.config), 0)
+            d = np.hypot(com[:, 2] - com[:, 0], com[:, 3] - com[:, 1])
+            bad = status[:, 1] != 0
+            d[bad] = np.nan
+            dist[idx], diverged[idx], steps[idx] = d, bad, status[:, 0]
+        return SwimResult(dist, diverged, steps, time.perf_counter() - t0)
 
     def simulate(self, body: Body, record_every: int = 10) -> Trajectory:
         """Swim one body, recording every ``record_every`` steps (t = 0 included)."""
