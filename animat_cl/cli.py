@@ -1,4 +1,4 @@
-"""The ``animat-cl`` command line: evolve, resume, info, replay, plot, devices, config.
+"""The ``animat-cl`` command line: evolve, resume, info, replay, plot, sweep, devices, config.
 
 Errors a user can cause (bad config, unknown device, missing, truncated or
 corrupt run file, existing output) print one line on stderr and exit with
@@ -173,6 +173,32 @@ def _plot(args) -> int:
     return 0
 
 
+def _sweep(args) -> int:
+    from pathlib import Path
+
+    from . import sweep
+
+    out = args.out or Path(args.spec).parent / Path(args.spec).stem
+    try:
+        rows = sweep.run_sweep(args.spec, out, scheduler=args.scheduler, workers=args.workers, device=args.device,
+                               progress_bar=not args.quiet, dashboard_address=":8787")
+    except sweep.SweepError as e:
+        print(f"animat-cl: error: {e}", file=sys.stderr)
+        print(f"summary: {Path(out) / sweep.SUMMARY}", file=sys.stderr)
+        return 1
+    except (KeyboardInterrupt, _Interrupted):
+        print("animat-cl: interrupted; every finished generation is on disk "
+              f"(continue with: animat-cl sweep {args.spec}" + (f" --out {args.out}" if args.out else "") + ")",
+              file=sys.stderr)
+        return EXIT_INTERRUPTED
+    keys = sweep.load_spec(args.spec).keys
+    print(sweep.format_table(rows))
+    print()
+    print(sweep.format_table(sweep.point_rows(rows, keys)))
+    print(f"summary: {Path(out) / sweep.SUMMARY}, {Path(out) / sweep.POINTS}")
+    return 0
+
+
 def _devices(args) -> int:
     from .evaluator import list_devices
 
@@ -241,6 +267,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--generations", help="comma-separated generations for morphology.png, e.g. 90,200,400,999")
     p.add_argument("--device")
     p.set_defaults(func=_plot)
+
+    p = sub.add_parser("sweep", help="many runs on a Dask cluster: seeds x a grid of config values (docs/sweeps.md)")
+    p.add_argument("spec", help="sweep spec TOML: base, seeds, [grid] \"section.key\" = [values]")
+    p.add_argument("--scheduler", help="Dask scheduler address (tcp://host:8786) or scheduler JSON file; "
+                                       "default: a local cluster")
+    p.add_argument("--workers", type=int, help="local cluster worker processes (default: one per core)")
+    p.add_argument("--out", help="folder of the run files (default: next to the spec, named after it)")
+    p.add_argument("--device", help="OpenCL device of every run (default: each worker's PYOPENCL_CTX or PoCL)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_sweep)
 
     p = sub.add_parser("devices", help="list the OpenCL devices (for --device / PYOPENCL_CTX)")
     p.add_argument("--json", action="store_true")

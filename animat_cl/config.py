@@ -107,6 +107,8 @@ class BodyConfig(_Section):
     muscle_reach: float = _f(8.0, "a muscle farther than this from every CPG is passive", lo=0.0)
     rest_mode: str = _f("stress-free", "'stress-free': rest length = built length; 'normal': passive springs get l_n", choices=REST_MODES)
     spring_cutoff: float = _f(1.75, "keep Delaunay edges no longer than this multiple of the median edge (MODEL.md 5)", lo=1.0)
+    flat_triangle: float = _f(1e-6, "Delaunay triangles lower than this times their longest edge are flat: that edge is "
+                              "dropped; only flat triangles: no body (docs/model.md)", lo=0.0)
 
 
 @dataclass(frozen=True)

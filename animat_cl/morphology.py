@@ -54,11 +54,11 @@ COINCIDENT = 1e-6
 # above Qhull's precision yet too small to change the rest of the triangulation.
 NUDGE = 1e-2
 _GOLDEN = np.pi * (3.0 - np.sqrt(5.0))  # golden angle: nudges of one group never coincide
-# A Delaunay triangle whose height is below FLAT * its longest edge is flat:
-# Qhull's triangulated output (option Qt) gives such zero-area triangles where
-# cells lie on a straight rim (e.g. a hex patch, or cells against the area
-# border), and their longest edge overlaps the two others.
-FLAT = 1e-10
+# A Delaunay triangle whose height is below config.body.flat_triangle times its
+# longest edge is flat: Qhull's triangulated output (option Qt) gives such
+# (near) zero-area triangles where cells lie on a straight rim (a hex patch,
+# cells against the area border, a lineage that always divides the same way),
+# and their longest edge overlaps the two others.
 
 
 @dataclass(frozen=True, eq=False)
@@ -120,7 +120,7 @@ def build(embryo: Embryo, config: Config, seed) -> tuple[Body | None, BodyInfo]:
 
     # 1. springs
     pos, n_nudged = _separate(pos0)
-    edges, joggled = _delaunay_edges(pos)
+    edges, joggled = _delaunay_edges(pos, b.flat_triangle)
     if edges is None or not len(edges):
         return None, BodyInfo(n, k, joggled=joggled, n_nudged=n_nudged,
                               reason="no proper Delaunay triangle (collinear cells)")
@@ -204,10 +204,10 @@ def _separate(pos: np.ndarray) -> tuple[np.ndarray, int]:
     return pos, int(moved.sum())
 
 
-def _delaunay_edges(pos: np.ndarray) -> tuple[np.ndarray | None, bool]:
+def _delaunay_edges(pos: np.ndarray, flat_tol: float) -> tuple[np.ndarray | None, bool]:
     """Unique Delaunay edges (e, 2), a < b, and whether the QJ joggle was needed.
 
-    Flat triangles (``FLAT``) lose their longest edge, which overlaps the
+    Flat triangles (height below ``flat_tol`` times the longest edge) lose their longest edge, which overlaps the
     other two and would make the drawing non-planar (the ring walk needs a
     planar one); zero-length edges (coincident cells that survived the nudge,
     only possible under QJ) are dropped.  None when no proper triangle is left.
@@ -227,7 +227,7 @@ def _delaunay_edges(pos: np.ndarray) -> tuple[np.ndarray | None, bool]:
     d = pos[e[:, :, 1]] - pos[e[:, :, 0]]                          # (t, 3, 2)
     l2 = np.sum(d * d, axis=2)                                     # (t, 3)
     area2 = np.abs(d[:, 0, 0] * d[:, 2, 1] - d[:, 0, 1] * d[:, 2, 0])
-    flat = area2 <= FLAT * l2.max(axis=1)
+    flat = area2 <= flat_tol * l2.max(axis=1)
     if np.all(flat):
         return None, joggled
     key = e[:, :, 0] * n + e[:, :, 1]                               # int64 edge keys

@@ -13,7 +13,7 @@ from scipy.spatial import ConvexHull
 
 from animat_cl import Body, Config
 from animat_cl.development import Embryo
-from animat_cl.morphology import build
+from animat_cl.morphology import build, build_body
 from animat_cl.synthetic import hex_blob
 
 from helpers import config_with
@@ -397,3 +397,18 @@ def test_random_clouds_build_valid_swimmable_bodies(make_evaluator, n, n_dup, se
     result = make_evaluator({"swim": {"t_sim": 1.6}}).evaluate([body])
     if info.connected:
         assert not result.diverged[0] and np.isfinite(result.distance[0])
+
+
+def test_near_collinear_chain_gets_no_body():
+    # A lineage that always divides the same way grows a straight chain; rounding
+    # leaves it ~1e-9 off the line.  Its Delaunay slivers would give overlapping
+    # springs, which an evolution run (seed 1) exploited to "swim" 136 units.
+    rng = np.random.default_rng(3)
+    t = np.arange(14) * 1.9
+    pos = np.column_stack([30 + 0.8 * t, 20 + 0.6 * t]) + rng.normal(0, 1e-9, (14, 2))
+    body, info = build(embryo(pos, cpg=[3, 7]), CFG, 0)
+    assert body is None and not info.connected
+    assert build_body(embryo(pos, cpg=[3, 7]), CFG, 0) == (None, "disconnected")
+    # the old tolerance let it through: the test really exercises body.flat_triangle
+    loose = CFG.replace(body={"flat_triangle": 1e-10})
+    assert build(embryo(pos, cpg=[3, 7]), loose, 0)[0] is not None

@@ -1,0 +1,499 @@
+"""The paper's figures (Figs. 5-11) and a swim animation, from run files alone.
+
+``plot_runs`` reads the run files (``runfile``), re-develops the stored best
+individuals (``development.develop``), rebuilds their bodies with the stored
+eval seeds (``morphology.build``) and re-swims the final best one with
+``Evaluator.simulate``; nothing else is needed.  Lengths are in body units
+(the median spring is l_n = 2), development in grid units, time in the
+paper's time units.  Everything is drawn with matplotlib's Agg backend.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib import animation
+from matplotlib.collections import EllipseCollection, LineCollection
+from matplotlib.lines import Line2D
+
+from . import runfile
+from .development import develop
+from .fitness import SWIM_CASES
+from .morphology import build, classify
+
+DPI = 100
+MAX_RECORDS = 300  # recorded swim frames at most
+C_CELL, C_CPG, C_SPRING, C_MUSCLE, C_PATH = "black", "tab:blue", "0.65", "tab:red", "tab:orange"
+C_U, C_V = "tab:red", "tab:green"
+NO_SWIMMER = "no swimmer in this run"
+
+
+@dataclass
+class Individual:
+    """The best individual of one generation, re-developed and rebuilt."""
+
+    generation: int
+    fitness: float
+    distance: float
+    embryo: object
+    body: object  # Body or None
+    info: object  # BodyInfo or None
+    case: str
+
+    @property
+    def swims(self) -> bool:
+        return self.body is not None and self.case in SWIM_CASES
+
+
+def load_individual(path, config, generation: int, record: bool = False) -> Individual:
+    """Develop and build the best individual of ``generation`` (``record``: keep the history)."""
+    genome, seed, fitness, distance = runfile.read_best(path, generation)
+    emb = develop(genome, config, record=record)
+    n, f = emb.n_cells, config.fitness
+    body, info = build(emb, config, seed) if n >= 3 else (None, None)
+    if n < f.min_cells or n > f.max_cells:
+        case = "too_small" if n < f.min_cells else "too_big"
+    else:
+        case = classify(info, config) if body is not None else "disconnected"
+    return Individual(generation, fitness, distance, emb, body, info, case)
+
+
+def record_every(n_steps: int, max_records: int = MAX_RECORDS) -> int:
+    """Steps between recorded frames: at most ``max_records`` + 1 frames, the last step
+    included when a divisor of ``n_steps`` allows it."""
+    lo = max(1, math.ceil(n_steps / max_records))
+    for d in range(lo, 2 * lo + 1):
+        if n_steps % d == 0:
+            return d
+    return lo
+
+
+# ------------------------------------------------------------------ helpers
+
+def _save(fig, path: Path) -> Path:
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
+def _message(path: Path, title: str, text: str) -> Path:
+    fig = plt.figure(figsize=(8, 4), dpi=DPI)
+    fig.suptitle(title)
+    fig.text(0.5, 0.5, text, ha="center", va="center", fontsize=16, color="0.3")
+    return _save(fig, path)
+
+
+def _cells(ax, pos, colors, radius):
+    """Cells as circles of ``radius`` in data units."""
+    ec = EllipseCollection(2 * radius, 2 * radius, 0.0, units="xy", offsets=pos,
+                           offset_transform=ax.transData, facecolors=colors, edgecolors="none")
+    ax.add_collection(ec)
+    return ec
+
+
+def _cell_colors(n, cpg_cells):
+    c = np.array([matplotlib.colors.to_rgba(C_CELL)] * n)
+    c[np.asarray(cpg_cells, int)] = matplotlib.colors.to_rgba(C_CPG)
+    return c
+
+
+def _segments(pos, springs):
+    return pos[springs] if len(springs) else np.zeros((0, 2, 2))
+
+
+def _draw_body(ax, body, pos=None, radius=0.5):
+    """Springs (thin grey), muscles (red), cells (black, CPGs blue); returns the collections."""
+    pos = body.positions if pos is None else pos
+    mus = body.muscle_cpg >= 0
+    lc = LineCollection(_segments(pos, body.springs), colors=np.where(mus, C_MUSCLE, C_SPRING),
+                        linewidths=np.where(mus, 1.4, 0.6))
+    ax.add_collection(lc)
+    return lc, _cells(ax, pos, _cell_colors(body.n_cells, body.cpg_cells), radius)
+
+
+def _around(centre, half):
+    return np.asarray(centre) - half, np.asarray(centre) + half
+
+
+def _frame(ax, lo, hi, pad, aspect=None):
+    """Show the box lo..hi (+ pad), widened to width/height = ``aspect`` (default: the
+    axes' own), at equal scale: thin bodies (chains) then fill the panel."""
+    lo, hi = np.asarray(lo, float) - pad, np.asarray(hi, float) + pad
+    if aspect is None:
+        bb = ax.get_position()
+        fw, fh = ax.figure.get_size_inches()
+        aspect = bb.width * fw / (bb.height * fh)
+    c, w, h = (lo + hi) / 2, hi[0] - lo[0], hi[1] - lo[1]
+    w, h = max(w, h * aspect), max(h, w / aspect)
+    ax.set_xlim(c[0] - w / 2, c[0] + w / 2)
+    ax.set_ylim(c[1] - h / 2, c[1] + h / 2)
+    ax.set_aspect("equal")
+
+
+# ------------------------------------------------------------------ figures
+
+def plot_fitness(infos: list, path: Path) -> Path:
+    """Fig. 5: fitness (best solid, median dashed; symlog axis) and best distance per generation."""
+    fig, (a, b) = plt.subplots(2, 1, figsize=(8, 6.5), dpi=DPI, sharex=True)
+    for i, info in enumerate(infos):
+        h, c = info.history, f"C{i % 10}"
+        g = np.arange(info.generations_done)
+        mk = {"marker": "o", "markersize": 3} if len(g) <= 30 else {}
+        label = f"{info.path.stem} (seed {info.seed})"
+        med = np.where(np.isfinite(h["median_fitness"]), h["median_fitness"], np.nan)
+        a.plot(g, h["best_fitness"], color=c, label=label, **mk)
+        a.plot(g, med, color=c, ls="--", lw=1, alpha=0.8)
+        b.plot(g, h["best_distance"], color=c, **mk)
+    a.set_yscale("symlog", linthresh=1.0)
+    a.axhline(0, color="0.5", lw=0.5)
+    a.set_ylabel("fitness (minimised, symlog)")
+    a.set_title("fitness per generation: best (solid), median of the offspring (dashed)")
+    a.legend(fontsize=8, loc="best")
+    b.set_ylabel("swim distance of the best\n(body units, l_n = 2)")
+    b.set_xlabel("generation")
+    b.set_title("best swim distance D over t_sim")
+    b.set_ylim(bottom=0)
+    a.grid(alpha=0.3), b.grid(alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_morphology(inds: list, config, path: Path) -> Path:
+    """Fig. 6: the best body at some generations, drawn at one common scale."""
+    fig, axes = plt.subplots(1, len(inds), figsize=(min(10, max(8, 2.6 * len(inds))), 3.6), dpi=DPI, squeeze=False)
+    built = [i.body for i in inds if i.body is not None]
+    half = max([0.5 * np.ptp(b.positions, axis=0).max() for b in built], default=10.0) + 2.0
+    for ax, ind in zip(axes[0], inds):
+        d = f"distance {ind.distance:.1f}" if math.isfinite(ind.distance) else f"did not swim ({ind.case})"
+        ax.set_title(f"generation {ind.generation}, {d}", fontsize=10)
+        if ind.body is None:
+            ax.text(0.5, 0.5, f"no body\n({ind.case}, {ind.embryo.n_cells} cells)", ha="center",
+                    va="center", transform=ax.transAxes)
+            ax.set_xticks([]), ax.set_yticks([])
+            continue
+        _draw_body(ax, ind.body, radius=config.body.radius)
+        _frame(ax, *_around(ind.body.positions.mean(axis=0), half), 0.0, aspect=1.0)
+        ax.set_xlabel(f"{ind.body.n_cells} cells, {ind.body.n_cpg} CPGs  [body units]", fontsize=8)
+        ax.tick_params(labelsize=7)
+    fig.legend(handles=[Line2D([], [], marker="o", ls="", color=C_CELL, label="cell"),
+                        Line2D([], [], marker="o", ls="", color=C_CPG, label="CPG"),
+                        Line2D([], [], color=C_SPRING, lw=0.8, label="spring"),
+                        Line2D([], [], color=C_MUSCLE, lw=1.4, label="muscle")],
+               loc="lower center", ncol=4, fontsize=9, frameon=False)
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
+    return _save(fig, path)
+
+
+DEV_ROLES = (  # (name, colour), in legend order; a cell takes the first role that applies
+    ("dies", "tab:orange"), ("divides and becomes CPG", "tab:purple"), ("becomes CPG", "tab:red"),
+    ("divides", "tab:blue"), ("is a CPG", "tab:green"), ("other", "black"))
+
+
+def plot_development(ind: Individual, config, path: Path) -> Path:
+    """Fig. 7: the cells at the start of every developmental step, coloured by what they do in it."""
+    hist = ind.embryo.history or []
+    steps = [(f"step {i}: {_n_cells(len(h['positions']))}", h["positions"], _roles(h)) for i, h in enumerate(hist)]
+    steps.append((f"final: {_n_cells(ind.embryo.n_cells)}", ind.embryo.positions, np.where(ind.embryo.is_cpg, 4, 5)))
+    allpos = np.concatenate([p for _, p, _ in steps if len(p)] or [np.zeros((1, 2))])
+    lo, hi = allpos.min(axis=0), allpos.max(axis=0)
+    ncol = min(5, len(steps))
+    nrow = math.ceil(len(steps) / ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(10, 2.2 * nrow + 1.0), dpi=DPI, squeeze=False,
+                             layout="constrained")
+    colors = matplotlib.colors.to_rgba_array([c for _, c in DEV_ROLES])
+    for ax, (title, pos, role) in zip(axes.flat, steps):
+        _cells(ax, pos, colors[role], 0.85 * config.dev.cell_radius)
+        _frame(ax, lo, hi, 2.0, aspect=1.25)
+        ax.set_title(title, fontsize=9)
+        ax.tick_params(labelsize=6)
+    for ax in axes.flat[len(steps):]:
+        ax.set_axis_off()
+    fig.suptitle(f"development of the best individual of generation {ind.generation}: "
+                 "cells at the start of each step (grid units)", fontsize=11)
+    fig.legend(handles=[Line2D([], [], marker="o", ls="", color=c, label=n) for n, c in DEV_ROLES],
+               loc="outside lower center", ncol=6, fontsize=8, frameon=False,
+               title="in this step the cell ...", title_fontsize=8)
+    return _save(fig, path)
+
+
+def _n_cells(n: int) -> str:
+    return f"{n} cell" + "s" * (n != 1)
+
+
+def _roles(h: dict) -> np.ndarray:
+    """Index into DEV_ROLES of each cell of one history step."""
+    role = np.full(len(h["positions"]), 5)
+    for code, mask in ((4, h["is_cpg"]), (3, h["divide"]), (2, h["become_cpg"]),
+                       (1, h["become_cpg"] & h["divide"]), (0, h["die"])):
+        role[np.asarray(mask, bool)] = code
+    return role
+
+
+def _valid(traj):
+    """Frames before a divergence (all finite); at least one."""
+    ok = np.all(np.isfinite(traj.positions), axis=(1, 2))
+    return max(int(np.argmin(ok)) if not ok.all() else len(ok), 1)
+
+
+def plot_swimming(ind: Individual, traj, config, path: Path, n_snap: int = 6) -> Path:
+    """Fig. 8: outlines along the centre-of-mass path, D(t), and the body at ``n_snap`` times."""
+    T = _valid(traj)
+    pos, t = traj.positions[:T], traj.t[:T]
+    com = pos.mean(axis=1)
+    snaps = np.linspace(0, T - 1, n_snap).round().astype(int)
+    fig = plt.figure(figsize=(10, 9.5), dpi=DPI)
+    gs = fig.add_gridspec(3, 3, height_ratios=(1.1, 1, 1), hspace=0.35, wspace=0.3,
+                          left=0.08, right=0.98, top=0.91, bottom=0.05)
+    ov = fig.add_subplot(gs[0, 0:2])
+    viridis = plt.get_cmap("viridis")
+
+    def cmap(x):  # viridis without its pale yellow end
+        return viridis(0.85 * x)
+
+    ring = np.r_[ind.body.ring, ind.body.ring[:1]]
+    for k, i in enumerate(snaps):
+        ov.plot(pos[i, ring, 0], pos[i, ring, 1], color=cmap(k / max(n_snap - 1, 1)), lw=1.5,
+                label=f"t = {t[i]:.0f}")
+    ov.plot(com[:, 0], com[:, 1], color=C_PATH, lw=2, label="centre of mass")
+    ov.plot(*com[0], "o", color=C_PATH, ms=4)
+    lo, hi = pos[snaps].reshape(-1, 2).min(axis=0), pos[snaps].reshape(-1, 2).max(axis=0)
+    _frame(ov, np.minimum(lo, com.min(axis=0)), np.maximum(hi, com.max(axis=0)), 2.0, aspect=2.2)
+    ov.set_xlabel("x (body units)")
+    ov.set_ylabel("y (body units)")
+    ov.legend(fontsize=7, loc="best", framealpha=0.8)
+    ov.set_title("outer ring at the snapshot times, and the centre-of-mass path", fontsize=10)
+    ax = fig.add_subplot(gs[0, 2])
+    ax.plot(t, np.hypot(*(com - com[0]).T), color=C_PATH)
+    ax.set_xlabel("time (time units)")
+    ax.set_ylabel("displacement of the centre\nof mass (body units)", fontsize=9)
+    ax.set_xlim(0, config.swim.t_sim)
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    half = max(np.abs(pos[i] - com[i]).max() for i in snaps) + 1.5
+    for k, i in enumerate(snaps):
+        ax = fig.add_subplot(gs[1 + k // 3, k % 3])
+        ax.plot(com[:, 0], com[:, 1], color=C_PATH, lw=1, ls=":")
+        ax.plot(com[: i + 1, 0], com[: i + 1, 1], color=C_PATH, lw=1.5)
+        _draw_body(ax, ind.body, pos[i], radius=config.body.radius)
+        _frame(ax, *_around(com[i], half), 0.0, aspect=1.0)
+        ax.set_title(f"t = {t[i]:.0f}", fontsize=9, color=cmap(k / max(n_snap - 1, 1)))
+        ax.tick_params(labelsize=7)
+    note = ", DIVERGED" if traj.diverged else ""
+    fig.suptitle(f"swim of the best individual of generation {ind.generation} (stored distance "
+                 f"{ind.distance:.2f}{note}, body units)\nblack: cells, blue: CPGs, grey: springs, red: muscles, "
+                 "orange: centre-of-mass path", fontsize=10)
+    return _save(fig, path)
+
+
+def _writer(path: Path):
+    return animation.FFMpegWriter(fps=10) if path.suffix == ".mp4" else animation.PillowWriter(fps=10)
+
+
+def write_animation(ind: Individual, traj, config, path: Path, frames: int) -> Path:
+    """The swim as ``frames`` frames (GIF via Pillow, or MP4 via ffmpeg): the whole path,
+    and when the body moves farther than its own size a close-up following its centre of mass."""
+    T = _valid(traj)
+    pos, t = traj.positions[:T], traj.t[:T]
+    com = pos.mean(axis=1)
+    idx = np.linspace(0, T - 1, frames).round().astype(int)
+    half = np.abs(pos[idx] - com[idx, None]).max() + 1.5
+    follow = np.ptp(com, axis=0).max() > half
+    fig, axes = plt.subplots(1, 1 + follow, figsize=(8 if follow else 5.6, 4.2), dpi=80, squeeze=False)
+    axes = axes[0]
+    fig.subplots_adjust(left=0.1, right=0.97, bottom=0.12, top=0.86, wspace=0.25)
+    parts = []
+    for ax in axes:
+        ax.plot(com[:, 0], com[:, 1], color=C_PATH, lw=0.8, ls=":")
+        (trail,) = ax.plot([], [], color=C_PATH, lw=1.5)
+        parts.append((trail, *_draw_body(ax, ind.body, pos[0], radius=config.body.radius)))
+        ax.set_xlabel("x (body units)")
+        ax.tick_params(labelsize=8)
+    axes[0].set_ylabel("y (body units)")
+    _frame(axes[0], pos.reshape(-1, 2).min(axis=0), pos.reshape(-1, 2).max(axis=0), 2.0, aspect=1.0)
+    axes[0].set_title("whole path", fontsize=9)
+    axes[-1].set_title("following the centre of mass" if follow else "whole path", fontsize=9)
+    title = fig.suptitle("", fontsize=10)
+
+    def update(k):
+        i = idx[k]
+        for trail, lc, cells in parts:
+            lc.set_segments(_segments(pos[i], ind.body.springs))
+            cells.set_offsets(pos[i])
+            trail.set_data(com[: i + 1, 0], com[: i + 1, 1])
+        if follow:
+            _frame(axes[1], *_around(com[i], half), 0.0, aspect=1.0)
+        title.set_text(f"best of generation {ind.generation}: t = {t[i]:.1f} of {config.swim.t_sim:g}"
+                       f" time units  (frame {k + 1}/{frames})")
+        return [title, *[a for p in parts for a in p]]
+
+    animation.FuncAnimation(fig, update, frames=frames, blit=False).save(path, writer=_writer(path), dpi=80)
+    plt.close(fig)
+    return path
+
+
+def _message_animation(path: Path, text: str, frames: int) -> Path:
+    fig = plt.figure(figsize=(6.4, 4.8), dpi=80)
+    fig.text(0.5, 0.5, text, ha="center", va="center", fontsize=16, color="0.3")
+    count = fig.text(0.98, 0.02, "", ha="right", fontsize=8, color="0.6")  # frames differ: none is merged
+
+    def update(k):
+        count.set_text(f"frame {k + 1}/{frames}")
+        return (count,)
+
+    animation.FuncAnimation(fig, update, frames=frames).save(path, writer=_writer(path))
+    plt.close(fig)
+    return path
+
+
+def phase_shifts(cpg: np.ndarray) -> np.ndarray:
+    """(2k,) phase of every neuron u_1, v_1, u_2, ... relative to u_1, radians in (-pi, pi].
+
+    On the limit cycle u = r cos(theta), v = r sin(theta), theta = atan2(v, u);
+    a neuron's phase is that of its signal read as A cos(psi(t)) with psi
+    increasing, so v lags u by a quarter period (leads, if theta turns clockwise).  The shift is the circular
+    mean over the second half of the record (after the coupling settled).
+    """
+    T = len(cpg)
+    c = cpg[T // 2:] if T >= 4 else cpg
+    theta = np.unwrap(np.arctan2(c[..., 1], c[..., 0]), axis=0)
+    rot = 1.0 if len(c) < 2 or theta[-1, 0] >= theta[0, 0] else -1.0
+    psi = rot * theta  # u = r cos(psi); v = r cos(psi - rot pi/2)
+    psi = np.stack([psi, psi - rot * np.pi / 2], axis=2).reshape(len(c), -1)
+    shift = np.angle(np.nanmean(np.exp(1j * (psi - psi[:, :1])), axis=0))
+    return np.where(shift <= -np.pi + 1e-9, shift + 2 * np.pi, shift)  # (-pi, pi]
+
+
+def plot_cpg(ind: Individual, traj, path: Path) -> Path:
+    """Fig. 10: (a) u_i(t), v_i(t) of every CPG; (b) every neuron's phase shift relative to u_1."""
+    T = _valid(traj)
+    t, cpg = traj.t[:T], traj.cpg[:T]
+    k = cpg.shape[1]
+    fig, (a, b) = plt.subplots(2, 1, figsize=(10, 7), dpi=DPI, height_ratios=(1.3, 1))
+    for i in range(k):
+        c = f"C{i % 10}"
+        a.plot(t, cpg[:, i, 0], color=c, lw=1, label=f"CPG {i + 1}" if k <= 10 else None)
+        a.plot(t, cpg[:, i, 1], color=c, lw=1, ls="--")
+    a.set_xlabel("time (time units)")
+    a.set_ylabel("neuron output")
+    a.set_title(f"(a) outputs of the {k} CPGs: u_i solid, v_i dashed")
+    if k <= 10:
+        a.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    a.grid(alpha=0.3)
+    shift = np.degrees(phase_shifts(cpg))
+    names = [f"{n}{i + 1}" for i in range(k) for n in "uv"]
+    x = np.arange(2 * k)
+    col = [f"C{i // 2 % 10}" for i in x]
+    b.vlines(x, 0, shift, colors=col, lw=2)
+    b.scatter(x, shift, c=col, s=30, zorder=3, edgecolors="black", linewidths=0.5)
+    every = max(1, math.ceil(k / 12))  # at most ~24 labels
+    b.set_xticks(x[:: 2 * every] if every > 1 else x, names[:: 2 * every] if every > 1 else names, fontsize=8)
+    b.set_xlabel("neuron (u_i, then v_i)" + ("; every label at u_i" if every > 1 else ""))
+    b.set_ylim(-180, 180)
+    b.set_yticks(np.arange(-180, 181, 90))
+    b.axhline(0, color="0.3", lw=0.6)
+    b.set_ylabel("phase shift (degrees)")
+    b.set_title("(b) phase shift of each neuron relative to u1 (circular mean over the second half; > 0: leads)")
+    b.grid(alpha=0.3, axis="y")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_orientation(ind: Individual, config, path: Path) -> Path:
+    """Fig. 11: CPG orientations as arrows and which neuron (u or v) drives each muscle."""
+    body, info = ind.body, ind.info
+    fig, ax = plt.subplots(figsize=(9, 7), dpi=DPI)
+    P = body.positions
+    mus = np.flatnonzero(body.muscle_cpg >= 0)
+    ax.add_collection(LineCollection(_segments(P, body.springs), colors=C_SPRING, linewidths=0.5))
+    ncol = np.where(body.muscle_neuron[mus] == 0, C_U, C_V)
+    ax.add_collection(LineCollection(_segments(P, body.springs[mus]), colors=ncol, linewidths=2.5, zorder=3))
+    mid = P[body.springs[mus]].mean(axis=1)
+    to = P[body.cpg_cells[body.muscle_cpg[mus]]]
+    ax.add_collection(LineCollection(np.stack([mid, to], axis=1), colors=ncol, linewidths=0.6, alpha=0.5))
+    _cells(ax, P, _cell_colors(body.n_cells, body.cpg_cells), 0.7 * config.body.radius).set_zorder(2)
+    pc = P[body.cpg_cells]
+    ang = info.cpg_angle
+    ax.quiver(pc[:, 0], pc[:, 1], np.cos(ang), np.sin(ang), color="navy", angles="xy", scale_units="xy",
+              scale=1 / 2.5, width=0.003, alpha=0.8, zorder=4)
+    for i, (x, y) in enumerate(pc if len(pc) <= 30 else []):
+        ax.annotate(str(i + 1), (x, y), xytext=(4, 4), textcoords="offset points", fontsize=8, color="navy")
+    _frame(ax, P.min(axis=0), P.max(axis=0), 4.0)
+    ax.set_xlabel("x (body units)")
+    ax.set_ylabel("y (body units)")
+    ax.set_title(f"CPG orientation (arrows) and muscle -> neuron, best of generation {ind.generation}\n"
+                 f"{body.n_cpg} CPGs, {len(mus)} muscles ({int(np.sum(body.muscle_neuron[mus] == 0))} on u, "
+                 f"{int(np.sum(body.muscle_neuron[mus] == 1))} on v), {len(body.cpg_links)} CPG links", fontsize=10)
+    ax.legend(handles=[Line2D([], [], color=C_U, lw=2.5, label="muscle on u"),
+                       Line2D([], [], color=C_V, lw=2.5, label="muscle on v"),
+                       Line2D([], [], color="0.4", lw=0.6, label="muscle -> its CPG"),
+                       Line2D([], [], marker="o", ls="", color=C_CPG, label="CPG cell" + (" (number: CPG index)" if len(pc) <= 30 else "")),
+                       Line2D([], [], color="navy", marker=r"$\rightarrow$", ls="", ms=12, label="CPG orientation")],
+              fontsize=8, loc="upper right")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+# ------------------------------------------------------------------ entry
+
+def _generations(requested, done: int) -> list[int]:
+    if not requested:
+        return sorted(set(np.linspace(0, done - 1, min(4, done)).round().astype(int).tolist()))
+    return sorted({min(max(int(g), 0), done - 1) for g in requested})
+
+
+def plot_runs(paths: list, out_dir=None, generations: list[int] | None = None, device=None,
+              frames: int = 40) -> dict[str, Path]:
+    """Write the figures of ``paths`` (the first run is analysed) into ``out_dir``.
+
+    Returns ``{name: path}`` for fitness, morphology, development, swimming,
+    swim (GIF, or MP4 when ffmpeg is there), cpg and orientation.  Every run
+    file is read before anything is written (``runfile.RunFileError`` for a
+    missing, corrupt or empty one).  ``generations``: the generations drawn in
+    morphology.png (clipped to the run, default 4 evenly spaced, the last
+    included).  When the final best individual does not swim, the swim figures
+    say so instead.
+    """
+    paths = [Path(p) for p in ([paths] if isinstance(paths, (str, Path)) else paths)]
+    if not paths:
+        raise ValueError("plot_runs: no run file given")
+    if frames < 1:
+        raise ValueError(f"plot_runs: frames must be positive, got {frames}")
+    infos = [runfile.read_info(p) for p in paths]
+    first = infos[0]
+    if first.generations_done == 0:
+        raise runfile.RunFileError(f"run file {paths[0]} holds no generation yet; nothing to plot")
+    cfg, last = first.config, first.generations_done - 1
+    inds = [load_individual(paths[0], cfg, g, record=g == last) for g in _generations(generations, last + 1)]
+    best = inds[-1] if inds[-1].generation == last else load_individual(paths[0], cfg, last, record=True)
+    traj = None
+    if best.swims:  # swim before writing anything: a bad device then leaves no half-written folder
+        from .evaluator import Evaluator
+
+        traj = Evaluator(cfg, device=device).simulate(best.body, record_every(cfg.swim.n_steps))
+    out = Path(out_dir) if out_dir is not None else paths[0].parent
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise ValueError(f"cannot create the output folder {out}: {e.strerror or e}") from None
+    written = {"fitness": plot_fitness(infos, out / "fitness.png"),
+               "morphology": plot_morphology(inds, cfg, out / "morphology.png"),
+               "development": plot_development(best, cfg, out / "development.png")}
+    anim = out / ("swim.mp4" if animation.FFMpegWriter.isAvailable() else "swim.gif")
+    if traj is not None:
+        written["swimming"] = plot_swimming(best, traj, cfg, out / "swimming.png")
+        written["swim"] = write_animation(best, traj, cfg, anim, frames)
+        written["cpg"] = plot_cpg(best, traj, out / "cpg.png")
+        written["orientation"] = plot_orientation(best, cfg, out / "orientation.png")
+    else:
+        why = f"{NO_SWIMMER}\n(best of generation {last}: {best.case})"
+        for name, title in (("swimming", "swimming"), ("cpg", "CPG outputs"), ("orientation", "CPG orientation")):
+            written[name] = _message(out / f"{name}.png", title, why)
+        written["swim"] = _message_animation(anim, why, frames)
+    return written
