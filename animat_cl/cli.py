@@ -179,13 +179,12 @@ def _sweep(args) -> int:
     from . import sweep
 
     out = args.out or Path(args.spec).parent / Path(args.spec).stem
+    failed = None
     try:
         rows = sweep.run_sweep(args.spec, out, scheduler=args.scheduler, workers=args.workers, device=args.device,
                                progress_bar=not args.quiet, dashboard_address=":8787")
-    except sweep.SweepError as e:
-        print(f"animat-cl: error: {e}", file=sys.stderr)
-        print(f"summary: {Path(out) / sweep.SUMMARY}", file=sys.stderr)
-        return 1
+    except sweep.SweepError as e:  # some runs failed; the others are done and in the summary
+        failed, rows = e, e.rows
     except (KeyboardInterrupt, _Interrupted):
         print("animat-cl: interrupted; every finished generation is on disk "
               f"(continue with: animat-cl sweep {args.spec}" + (f" --out {args.out}" if args.out else "") + ")",
@@ -196,6 +195,9 @@ def _sweep(args) -> int:
     print()
     print(sweep.format_table(sweep.point_rows(rows, keys)))
     print(f"summary: {Path(out) / sweep.SUMMARY}, {Path(out) / sweep.POINTS}")
+    if failed is not None:
+        print(f"animat-cl: error: {failed}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -269,11 +271,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_plot)
 
     p = sub.add_parser("sweep", help="many runs on a Dask cluster: seeds x a grid of config values (docs/sweeps.md)")
-    p.add_argument("spec", help="sweep spec TOML: base, seeds, [grid] \"section.key\" = [values]")
-    p.add_argument("--scheduler", help="Dask scheduler address (tcp://host:8786) or scheduler JSON file; "
-                                       "default: a local cluster")
-    p.add_argument("--workers", type=int, help="local cluster worker processes (default: one per core)")
-    p.add_argument("--out", help="folder of the run files (default: next to the spec, named after it)")
+    p.add_argument("spec", metavar="SPEC.toml",
+                   help="sweep spec TOML: base, seeds, [grid] \"section.key\" = [values]")
+    p.add_argument("--scheduler", metavar="ADDR",
+                   help="Dask scheduler address (tcp://host:8786) or scheduler JSON file; default: a local cluster")
+    p.add_argument("--workers", type=int, metavar="N", help="local cluster worker processes (default: one per core)")
+    p.add_argument("--out", metavar="DIR", help="folder of the run files (default: next to the spec, named after it)")
     p.add_argument("--device", help="OpenCL device of every run (default: each worker's PYOPENCL_CTX or PoCL)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_sweep)

@@ -46,7 +46,14 @@ _MAX_SEED = 2**63 - 1
 
 
 class SweepError(RuntimeError):
-    """Some runs of a sweep failed (after Dask's retries); the others are done and summarised."""
+    """Some runs of a sweep failed (after Dask's retries); the others are done and summarised.
+
+    ``rows``: the summary rows of every run, as ``run_sweep`` returns them.
+    """
+
+    def __init__(self, message: str, rows: list | None = None):
+        super().__init__(message)
+        self.rows = rows or []
 
 
 @dataclass(frozen=True)
@@ -302,7 +309,8 @@ def _emit(topic, msg: dict) -> None:
     try:
         from distributed import get_worker
 
-        get_worker().log_event(topic, msg)
+        worker = get_worker()
+        worker.log_event(topic, {**msg, "worker": worker.address})
     except Exception:  # not in a worker, or the worker is shutting down: progress only
         pass
 
@@ -488,50 +496,55 @@ def run_sweep(spec, out_dir=None, scheduler=None, workers=None, client=None, on_
     events: queue.Queue = queue.Queue()
     gens = {run.name: min(done, run.config.es.generations) for run, done in todo + finished}
     total_gens = sum(run.config.es.generations for run in runs)
-    bar = None
-    if progress_bar:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(runs), initial=len(finished), unit="run", file=sys.stderr, dynamic_ncols=True)
-
-    def show():
-        if bar is not None:
-            bar.set_postfix_str(f"{sum(gens.values())}/{total_gens} generations", refresh=False)
-            bar.refresh()
-
-    failures = []
+    failures, bar, cluster, own_client = [], None, None, None
     try:
+        if todo:  # the cluster first: a missing dask or an unreachable scheduler stops before any output
+            distributed = import_distributed()
+            if client is None:
+                if scheduler is not None:
+                    client = own_client = _connect(distributed, scheduler)
+                else:
+                    if device is not None:  # the local workers see this machine's devices: check it here
+                        from .evaluator import choose_context
+
+                        choose_context(device)
+                    cluster = _local_cluster(distributed, workers or default_workers(), dashboard_address)
+                    client = own_client = distributed.Client(cluster)
+            out_dir.mkdir(parents=True, exist_ok=True)
+        if progress_bar:
+            from tqdm import tqdm
+
+            bar = tqdm(total=len(runs), initial=len(finished), unit="run", file=sys.stderr, dynamic_ncols=True)
+
+        def show():
+            if bar is not None:
+                bar.set_postfix_str(f"{sum(gens.values())}/{total_gens} generations", refresh=False)
+                bar.refresh()
+
         for run, done in finished:
             notify({"event": "finished", "run": run.name, "status": "skipped", "generations_done": done})
         show()
         if todo:
-            out_dir.mkdir(parents=True, exist_ok=True)
-            distributed = import_distributed()
-            cluster = own_client = None
-            try:
-                if client is None:
-                    if scheduler is not None:
-                        client = own_client = _connect(distributed, scheduler)
-                    else:
-                        cluster = _local_cluster(distributed, workers or default_workers(), dashboard_address)
-                        client = own_client = distributed.Client(cluster)
-                failures = _run_on(client, distributed, todo, out_dir, device, events, notify, gens, bar, show)
-            finally:
-                if own_client is not None:
-                    own_client.close()
-                if cluster is not None:
-                    cluster.close()
+            failures = _run_on(client, distributed, todo, out_dir, device, events, notify, gens, bar, show)
     finally:
         if bar is not None:
             bar.close()
+        if own_client is not None:
+            own_client.close()
+        if cluster is not None:
+            cluster.close()
 
     rows = [run_row(out_dir / run.filename, run) for run in runs]
     if out_dir.is_dir():
         write_csv(out_dir / SUMMARY, rows)
         write_csv(out_dir / POINTS, point_rows(rows, spec_obj.keys))
     if failures:
+        by_error: dict = {}
+        for name, err in failures:
+            by_error.setdefault(err, []).append(name)
         raise SweepError(f"{len(failures)} of {len(runs)} runs failed (the rest are done; run the sweep again "
-                         f"to retry): " + "; ".join(f"{name}: {err}" for name, err in failures))
+                         "to retry): " + "; ".join(f"{', '.join(names)}: {err}" for err, names in by_error.items()),
+                         rows)
     return rows
 
 
