@@ -260,12 +260,7 @@ class Config:
     def from_toml(cls, path: str | Path) -> "Config":
         """Read a TOML file; errors name the file."""
         path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text())
-        except OSError as e:
-            raise ValueError(f"config file {path}: {e.strerror or e}") from None
-        except tomllib.TOMLDecodeError as e:
-            raise ValueError(f"config file {path} is not valid TOML: {e}") from None
+        data = read_toml(path, "config file")
         try:
             return cls.from_dict(data)
         except ValueError as e:
@@ -293,6 +288,16 @@ class Config:
                 raise ValueError(f"config: unknown section [{sec}]")
             merged[sec].update(values)
         return Config.from_dict(merged)
+
+
+def read_toml(path: Path, what: str) -> dict:
+    """Parse a TOML file; a missing file or bad TOML is a ValueError naming ``what`` and the path."""
+    try:
+        return tomllib.loads(Path(path).read_text())
+    except OSError as e:
+        raise ValueError(f"{what} {path}: {e.strerror or e}") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ValueError(f"{what} {path} is not valid TOML: {e}") from None
 
 
 def field_docs() -> dict[str, str]:

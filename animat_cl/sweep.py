@@ -29,12 +29,7 @@ import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
-from .config import Config
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - exercised on Python 3.10 only
-    import tomli as tomllib
+from .config import Config, read_toml
 
 INSTALL_HINT = "pip install 'animat-cl[sweep]'"
 SPEC_KEYS = ("base", "seeds", "grid")
@@ -126,12 +121,7 @@ def load_spec(spec, base_dir=None) -> Spec:
     """
     if isinstance(spec, (str, os.PathLike)):
         path = Path(spec)
-        try:
-            data = tomllib.loads(path.read_text())
-        except OSError as e:
-            raise ValueError(f"sweep spec {path}: {e.strerror or e}") from None
-        except tomllib.TOMLDecodeError as e:
-            raise ValueError(f"sweep spec {path} is not valid TOML: {e}") from None
+        data = read_toml(path, "sweep spec")
         where, base_dir = f"sweep spec {path}", path.parent
     elif isinstance(spec, dict):
         data, where = spec, "sweep spec"

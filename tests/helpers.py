@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from animat_cl import DIE, DIV, NEURON, OTHER, RU, TF, Body, Genome
 
@@ -141,3 +142,15 @@ def reference_genes(kinds):
                 gene[u] = g
             g += 1
     return gene, g
+
+
+# ------------------------------------------------------------ device marks
+
+try:
+    from animat_cl.evaluator import list_devices
+
+    HAS_DEVICE = bool(list_devices())
+except ImportError:  # pyopencl missing
+    HAS_DEVICE = False
+
+needs_device = pytest.mark.skipif(not HAS_DEVICE, reason="no OpenCL device")

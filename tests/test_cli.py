@@ -58,14 +58,7 @@ import pytest
 
 from animat_cl import runfile
 
-try:
-    from animat_cl.evaluator import list_devices
-
-    _HAS_DEVICE = bool(list_devices())
-except ImportError:  # pyopencl missing
-    _HAS_DEVICE = False
-
-needs_device = pytest.mark.skipif(not _HAS_DEVICE, reason="no OpenCL device")
+from helpers import HAS_DEVICE, needs_device
 
 TINY_TOML = "[swim]\nt_sim = 8.0\n\n[dev]\nsteps = 7\n"
 # generations long enough (a few tenths of a second) to be killed in the middle of one
@@ -99,7 +92,7 @@ def assert_user_error(r, *needles):
 @pytest.fixture(scope="module")
 def cli_run(tmp_path_factory):
     """A 3-generation run made by ``animat-cl evolve`` (mu 4, lambda 8, short swims)."""
-    if not _HAS_DEVICE:
+    if not HAS_DEVICE:
         pytest.skip("no OpenCL device")
     d = tmp_path_factory.mktemp("cli")
     (d / "tiny.toml").write_text(TINY_TOML)

@@ -26,14 +26,7 @@ import pytest
 from animat_cl import runfile, sweep
 from animat_cl.cli import main
 
-try:
-    from animat_cl.evaluator import list_devices
-
-    _HAS_DEVICE = bool(list_devices())
-except ImportError:  # pyopencl missing
-    _HAS_DEVICE = False
-
-needs_device = pytest.mark.skipif(not _HAS_DEVICE, reason="no OpenCL device")
+from helpers import HAS_DEVICE, needs_device
 
 BASE_TOML = "[es]\nmu = 3\nlam = 6\ngenerations = 3\n\n[swim]\nt_sim = 4.0\n\n[dev]\nsteps = 6\n"
 SPEC_TOML = 'base = "base.toml"\nseeds = [5, 6]\n\n[grid]\n"dev.steps" = [6, 7]\n'
@@ -90,7 +83,7 @@ def same_floats(a, b) -> bool:
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
     """The undisturbed 2-seed x 2-point sweep, from a spec file (default output folder: next to it)."""
-    if not _HAS_DEVICE:
+    if not HAS_DEVICE:
         pytest.skip("no OpenCL device")
     d = tmp_path_factory.mktemp("sweep")
     spec = write_spec(d)
