@@ -76,12 +76,18 @@ def assess(genomes: list[Genome], seeds, config: Config, evaluator) -> Assessmen
     if len(seeds) != len(genomes):
         raise ValueError(f"assess: {len(genomes)} genomes but {len(seeds)} seeds")
     n = len(genomes)
-    t0 = time.perf_counter()
-    embryos = [develop(g, config) for g in genomes]
-    t1 = time.perf_counter()
-    bodies, cases = [], []
-    for emb, seed in zip(embryos, seeds):
+    # One genome at a time: an embryo carries its TF fields (about 1 MB), so
+    # only the bodies are kept; memory stays linear in the bodies swum.
+    bodies, cases, n_cells = [], [], np.zeros(n, np.int64)
+    t_dev = t_build = 0.0
+    for i, (g, seed) in enumerate(zip(genomes, seeds)):
+        t0 = time.perf_counter()
+        emb = develop(g, config)
+        t1 = time.perf_counter()
         body, case = build_body(emb, config, seed)
+        t_build += time.perf_counter() - t1
+        t_dev += t1 - t0
+        n_cells[i] = emb.n_cells
         bodies.append(body)
         cases.append(case)
     t2 = time.perf_counter()
@@ -95,6 +101,5 @@ def assess(genomes: list[Genome], seeds, config: Config, evaluator) -> Assessmen
             else:
                 distance[i] = d
     t3 = time.perf_counter()
-    n_cells = np.array([e.n_cells for e in embryos], np.int64)
     fitness = np.array([case_fitness(c, nc, d, config) for c, nc, d in zip(cases, n_cells, distance)])
-    return Assessment(fitness, distance, n_cells, np.array(cases, dtype=object), t1 - t0, t2 - t1, t3 - t2)
+    return Assessment(fitness, distance, n_cells, np.array(cases, dtype=object), t_dev, t_build, t3 - t2)
