@@ -43,7 +43,7 @@ def _progress(total: int, start: int, quiet: bool):
         bar.update(1)
         line = (f"gen {g:4d}  best distance {_num(s['best_distance']):>8}  best fitness {_num(s['best_fitness']):>8}"
                 f"  median fitness {_num(s['median_fitness']):>6}  swimmers {s['swimmers']:3d}"
-                f"  {s['total']:.1f} s (develop {s['develop']:.1f}, swim {s['swim']:.1f})")
+                f"  {s['seconds_total']:.1f} s (develop {s['seconds_develop']:.1f}, swim {s['seconds_swim']:.1f})")
         if quiet:
             print(line, flush=True)
         else:

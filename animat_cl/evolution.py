@@ -11,8 +11,6 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-import numpy as np
-
 from . import __version__, es, runfile
 from .config import Config
 from .evaluator import Evaluator
@@ -22,8 +20,8 @@ from .fitness import assess
 def run_generations(path, config: Config, evaluator, until: int, on_generation=None) -> int:
     """Evaluate generations until ``until`` are done; returns the number done.
 
-    ``on_generation(generation, stats)`` is called after each generation is
-    safely on disk (``stats``: the row just written, see runfile.GEN_SCALARS).
+    ``on_generation(generation, row)`` is called after each generation is
+    safely on disk (``row``: the values just written, named as runfile.GEN_SCALARS).
     """
     state = runfile.load_state(path)
     while state.generation < until:
@@ -34,13 +32,9 @@ def run_generations(path, config: Config, evaluator, until: int, on_generation=N
         state = es.tell(state, offspring, config)
         seconds = {"develop": a.seconds_develop, "build": a.seconds_build, "swim": a.seconds_swim,
                    "total": time.perf_counter() - t0}
-        runfile.append_generation(path, offspring, state, seconds)
+        row = runfile.append_generation(path, offspring, state, seconds)
         if on_generation is not None:
-            best = state.parents
-            on_generation(state.generation - 1, {
-                "best_fitness": float(best.fitness[0]), "best_distance": float(best.distance[0]),
-                "median_fitness": float(np.median(np.where(np.isnan(a.fitness), np.inf, a.fitness))),
-                "swimmers": int(np.isin(a.case, ("swim", "swim_cpg_unconnected")).sum()), **seconds})
+            on_generation(state.generation - 1, row)
     return state.generation
 
 

@@ -390,5 +390,5 @@ def build_body(embryo: Embryo, config: Config, seed) -> tuple[Body | None, str]:
     if n < f.min_cells or n > f.max_cells:
         return None, "too_small" if n < f.min_cells else "too_big"
     body, info = build(embryo, config, seed)
-    case = classify(info, config) if body is not None else "disconnected"
+    case = classify(info, config)  # no body built: info.connected is False, so "disconnected"
     return (body if case in ("swim", "swim_cpg_unconnected") else None), case

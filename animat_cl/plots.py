@@ -56,13 +56,8 @@ def load_individual(path, config, generation: int, record: bool = False) -> Indi
     """Develop and build the best individual of ``generation`` (``record``: keep the history)."""
     genome, seed, fitness, distance = runfile.read_best(path, generation)
     emb = develop(genome, config, record=record)
-    n, f = emb.n_cells, config.fitness
-    body, info = build(emb, config, seed) if n >= 3 else (None, None)
-    if n < f.min_cells or n > f.max_cells:
-        case = "too_small" if n < f.min_cells else "too_big"
-    else:
-        case = classify(info, config) if body is not None else "disconnected"
-    return Individual(generation, fitness, distance, emb, body, info, case)
+    body, info = build(emb, config, seed)  # built even outside the cell window, to draw it
+    return Individual(generation, fitness, distance, emb, body, info, classify(info, config))
 
 
 def record_every(n_steps: int, max_records: int = MAX_RECORDS) -> int:

@@ -212,8 +212,11 @@ def _append(ds: h5py.Dataset, rows) -> None:
     ds[n:] = rows
 
 
-def append_generation(path, offspring: Population, state: ESState, seconds: dict) -> None:
-    """Add one evaluated generation and the checkpoint after it, atomically."""
+def append_generation(path, offspring: Population, state: ESState, seconds: dict) -> dict:
+    """Add one evaluated generation and the checkpoint after it, atomically.
+
+    Returns the generation's row of ``GEN_SCALARS`` as written.
+    """
     path = Path(path)
     best = state.parents.take([0])
     fit = offspring.fitness
@@ -254,6 +257,7 @@ def append_generation(path, offspring: Population, state: ESState, seconds: dict
         f.attrs["generations_done"] = state.generation
 
     _atomic(path, fill, copy_from=path)
+    return {name: np.asarray(stats[name], dtype=dt).item() for name, dt, _ in GEN_SCALARS}
 
 
 def read_config(path) -> tuple[Config, int]:

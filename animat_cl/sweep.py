@@ -311,10 +311,8 @@ def run_task(path: str, run: Run, device=None, topic=None) -> dict:
     Idempotent: no file, ``evolve`` it; a file, check it is this run and
     ``resume`` it (nothing to do when it is complete).  A stale
     ``RUN.h5.tmp`` from a killed worker is overwritten.  The Evaluator (the
-    OpenCL context) is made here, in the worker.
+    OpenCL context) is made by evolve/resume, here in the worker.
     """
-    from . import runfile
-    from .evaluator import Evaluator
     from .evolution import evolve, resume
 
     path = Path(path)
@@ -329,11 +327,9 @@ def run_task(path: str, run: Run, device=None, topic=None) -> dict:
                           "best_distance": stats["best_distance"]})
 
         if start is None:
-            done = evolve(path, run.config, run.seed, device=device, on_generation=on_generation,
-                          evaluator=Evaluator(run.config, device=device))
-        elif start < target:
-            stored, _ = runfile.read_config(path)  # the file's own config (es.generations may differ)
-            done = resume(path, target, on_generation=on_generation, evaluator=Evaluator(stored, device=device))
+            done = evolve(path, run.config, run.seed, device=device, on_generation=on_generation)
+        elif start < target:  # resume swims with the file's own config (es.generations may differ)
+            done = resume(path, target, device=device, on_generation=on_generation)
         else:
             done = start
     return {"run": run.name, "generations_done": int(done), "started_from": start or 0,

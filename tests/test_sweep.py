@@ -258,8 +258,9 @@ class SlowGenerations(WorkerPlugin):
         append, seconds = rf.append_generation, self.seconds
 
         def slow(*args, **kwargs):
-            append(*args, **kwargs)
+            row = append(*args, **kwargs)
             time.sleep(seconds)
+            return row
 
         slow._slowed = True
         rf.append_generation = slow
