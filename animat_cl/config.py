@@ -26,6 +26,18 @@ import tomli_w
 INTEGRATORS = ("semi-implicit-euler", "midpoint", "rk4")
 PRECISIONS = ("float64", "float32")
 REST_MODES = ("stress-free", "normal")
+STROKES = ("bounded", "relative")
+
+# Fields added after run files were already being written, with the value that
+# gives the behaviour those files were made with.  A stored config that lacks
+# one of them is read back with this value (``Config.from_stored_toml``), so an
+# old run replays and resumes exactly as it was made; a new config gets the
+# field's default.
+LEGACY = {
+    "body.spring_local": 0.0,          # no local spring rule (issue "Physical bodies")
+    "body.stroke": "relative",         # stroke proportional to the rest length
+    "es.reevaluate": False,            # elitists keep their first draw (issue "Trustworthy fitness")
+}
 
 
 def _f(default, doc, *, lo=None, hi=None, lo_open=False, choices=None):
@@ -102,11 +114,16 @@ class BodyConfig(_Section):
     stiffness: float = _f(5.0, "spring strength c", lo=0.0)
     rest_normal: float = _f(2.0, "normal natural spring length l_n", lo=0.0, lo_open=True)
     rest_short: float = _f(1.2, "short natural length l_s; a fully contracted muscle has L0*l_s/l_n", lo=0.0, lo_open=True)
-    period_min: float = _f(10.0, "T_min, shortest CPG period (for encoded omega, unused by default)", lo=0.0, lo_open=True)
-    period_max: float = _f(400.0, "T_max, longest CPG period (for encoded omega, unused by default)", lo=0.0, lo_open=True)
+    period_min: float = _f(10.0, "T_min of Table 2, shortest CPG period; unused: omega is fixed by cpg.omega "
+                           "(Table 1), kept for an encoded per-CPG omega", lo=0.0, lo_open=True)
+    period_max: float = _f(400.0, "T_max of Table 2, longest CPG period; unused, like period_min", lo=0.0, lo_open=True)
     muscle_reach: float = _f(8.0, "a muscle farther than this from every CPG is passive", lo=0.0)
+    stroke: str = _f("bounded", "muscle stroke: 'bounded' swings the rest length by (1 - l_s/l_n) min(L0, l_n); "
+                     "'relative' by (1 - l_s/l_n) L0 (old runs; rewards long muscles, docs/model.md)", choices=STROKES)
     rest_mode: str = _f("stress-free", "'stress-free': rest length = built length; 'normal': passive springs get l_n", choices=REST_MODES)
     spring_cutoff: float = _f(1.75, "keep Delaunay edges no longer than this multiple of the median edge (MODEL.md 5)", lo=1.0)
+    spring_local: float = _f(2.5, "also drop Delaunay edges longer than this times the larger nearest-neighbour "
+                             "distance of their two cells; 0: off (old runs; docs/model.md)", lo=0.0)
     flat_triangle: float = _f(1e-6, "Delaunay triangles lower than this times their longest edge are flat: that edge is "
                               "dropped; only flat triangles: no body (docs/model.md)", lo=0.0)
 
@@ -210,6 +227,8 @@ class ESConfig(_Section):
     p_dup: float = _f(0.05, "probability per offspring of duplicating a random unit", lo=0.0, hi=1.0)
     p_trans: float = _f(0.03, "probability per offspring of moving a random unit", lo=0.0, hi=1.0)
     p_del: float = _f(0.02, "probability per offspring of deleting a random unit", lo=0.0, hi=1.0)
+    reevaluate: bool = _f(True, "swim every parent again each generation with a fresh eval seed, and rank it by that "
+                          "draw; false: elitists keep their first draw (old runs; docs/model.md)")
 
     def __post_init__(self):
         super().__post_init__()
@@ -269,6 +288,16 @@ class Config:
     @classmethod
     def from_toml_text(cls, text: str) -> "Config":
         return cls.from_dict(tomllib.loads(text))
+
+    @classmethod
+    def from_stored_toml(cls, text: str) -> "Config":
+        """A config stored by an earlier run: fields it lacks take their ``LEGACY`` value, not the default."""
+        data = tomllib.loads(text)
+        for key, value in LEGACY.items():
+            sec, name = key.split(".")
+            if isinstance(data.get(sec, {}), dict):
+                data.setdefault(sec, {}).setdefault(name, value)
+        return cls.from_dict(data)
 
     def to_dict(self) -> dict:
         return {name: dataclasses.asdict(getattr(self, name)) for name in self.sections()}

@@ -4,8 +4,11 @@
 parents and offspring together, then the best offspring up to mu.  Each
 offspring copies a uniformly drawn parent, self-adapts its step size
 log-normally, mutates every real value, then may get a duplicated, moved or
-deleted unit.  Every individual carries a 64-bit eval seed; elitists keep
-their fitness and are not re-evaluated.  NaN fitness ranks worst.
+deleted unit.  Every individual carries a 64-bit eval seed.  With
+``es.reevaluate`` (the default) every parent is swum again each generation
+with a fresh eval seed (``reevaluation``), and that draw is what selection
+ranks; without it, elitists keep their first draw forever (old runs).  NaN
+fitness ranks worst.
 
 All randomness comes from the run's own numpy PCG64 generator, whose state
 is part of ``ESState`` (and of every checkpoint).
@@ -43,6 +46,13 @@ class Population:
         pick = (lambda a: None if a is None else a[idx])
         return Population([self.genomes[i] for i in idx], self.sigma[idx], self.seed[idx], pick(self.fitness),
                           pick(self.distance), pick(self.case), pick(self.n_cells))
+
+    def evaluated(self, fitness, distance, case, n_cells) -> "Population":
+        """A copy carrying the results of an evaluation (arrays of length ``len(self)``)."""
+        arrays = [np.asarray(a) for a in (fitness, distance, case, n_cells)]
+        if any(len(a) != len(self) for a in arrays):
+            raise ValueError(f"evaluated: {len(self)} individuals but results of lengths {[len(a) for a in arrays]}")
+        return Population(self.genomes, self.sigma, self.seed, *arrays)
 
     @staticmethod
     def concat(a: "Population", b: "Population") -> "Population":
@@ -91,21 +101,38 @@ def ask(state: ESState, config: Config) -> Population:
     return Population(genomes, sigmas, _seeds(rng, es.lam))
 
 
+def reevaluation(state: ESState, config: Config) -> Population | None:
+    """The parents with fresh eval seeds, to be evaluated with the offspring (None: nothing to re-evaluate).
+
+    Called after ``ask``: the seeds are the next draws of the run's generator.
+    """
+    if not config.es.reevaluate or state.parents is None:
+        return None
+    p = state.parents
+    return Population(p.genomes, p.sigma, _seeds(state.rng, len(p)))
+
+
 def rank(fitness: np.ndarray) -> np.ndarray:
     """Indices best first (lowest fitness); NaN ranks worst; ties keep order."""
     key = np.where(np.isnan(fitness), np.inf, fitness)
     return np.argsort(key, kind="stable")
 
 
-def tell(state: ESState, offspring: Population, config: Config) -> ESState:
-    """Select the next parents from the evaluated offspring (and the old parents' elite)."""
+def tell(state: ESState, offspring: Population, config: Config, parents: Population | None = None) -> ESState:
+    """Select the next parents from the evaluated offspring (and the old parents' elite).
+
+    ``parents``: the evaluated ``reevaluation`` of this generation; it replaces
+    the old parents' stored draws in the selection.
+    """
     es = config.es
     if offspring.fitness is None:
         raise ValueError("tell: the offspring have not been evaluated")
+    if parents is not None and (parents.fitness is None or len(parents) != len(state.parents or ())):
+        raise ValueError("tell: the re-evaluated parents must be the evaluated state.parents")
     if state.parents is None:
         nxt = offspring.take(rank(offspring.fitness)[: es.mu])
     else:
-        pool = Population.concat(state.parents, offspring)
+        pool = Population.concat(state.parents if parents is None else parents, offspring)
         elite = rank(pool.fitness)[: es.elitists]
         n_par = len(state.parents)
         taken = set(int(i) - n_par for i in elite if i >= n_par)

@@ -171,6 +171,9 @@ class Evaluator:
             "CPG_K": c.k, "OMEGA": c.omega, "LAM_RHO2": c.lam / c.rho**2, "RHO2_SIGMA": c.rho**2 * c.sigma,
             "INV_AMP": 1.0 / (c.rho * np.sqrt(c.sigma)), "DT": w.dt,
         }
+        if b.stroke == "bounded":
+            opts.append("-DSTROKE_BOUNDED")
+            consts["REST_N"] = b.rest_normal
         if w.integrator == "semi-implicit-euler":
             opts.append("-DINTEGRATOR_EULER")
         else:

@@ -11,10 +11,37 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+import numpy as np
+
 from . import __version__, es, runfile
 from .config import Config
 from .evaluator import Evaluator
 from .fitness import assess
+
+
+def next_generation(state: es.ESState, config: Config, evaluator) -> tuple[es.ESState, es.Population, dict]:
+    """One generation: ask, evaluate (offspring and, with ``es.reevaluate``, the parents), tell.
+
+    Returns ``(state after selection, evaluated offspring, seconds)``; seconds
+    has the keys develop, build, swim and total.  Offspring and re-evaluated
+    parents are swum in one launch.
+    """
+    t0 = time.perf_counter()
+    offspring = es.ask(state, config)
+    again = es.reevaluation(state, config)
+    genomes, seeds = offspring.genomes, offspring.seed
+    if again is not None:
+        genomes, seeds = genomes + again.genomes, np.concatenate([seeds, again.seed])
+    a = assess(genomes, seeds, config, evaluator)
+    results = [np.asarray(x) for x in (a.fitness, a.distance, a.case, a.n_cells)]
+    lam = len(offspring)
+    offspring = offspring.evaluated(*(x[:lam] for x in results))
+    if again is not None:
+        again = again.evaluated(*(x[lam:] for x in results))
+    state = es.tell(state, offspring, config, parents=again)
+    seconds = {"develop": a.seconds_develop, "build": a.seconds_build, "swim": a.seconds_swim,
+               "total": time.perf_counter() - t0}
+    return state, offspring, seconds
 
 
 def run_generations(path, config: Config, evaluator, until: int, on_generation=None) -> int:
@@ -25,13 +52,7 @@ def run_generations(path, config: Config, evaluator, until: int, on_generation=N
     """
     state = runfile.load_state(path)
     while state.generation < until:
-        t0 = time.perf_counter()
-        offspring = es.ask(state, config)
-        a = assess(offspring.genomes, offspring.seed, config, evaluator)
-        offspring.fitness, offspring.distance, offspring.case, offspring.n_cells = a.fitness, a.distance, a.case, a.n_cells
-        state = es.tell(state, offspring, config)
-        seconds = {"develop": a.seconds_develop, "build": a.seconds_build, "swim": a.seconds_swim,
-                   "total": time.perf_counter() - t0}
+        state, offspring, seconds = next_generation(state, config, evaluator)
         row = runfile.append_generation(path, offspring, state, seconds)
         if on_generation is not None:
             on_generation(state.generation - 1, row)

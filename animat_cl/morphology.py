@@ -5,7 +5,9 @@
 
 1. springs: Delaunay triangulation of the cell positions (Qhull; ``QJ``
    joggle when it reports a degenerate layout), edges no longer than
-   ``body.spring_cutoff`` times the median Delaunay edge;
+   ``body.spring_cutoff`` times the median Delaunay edge and no longer than
+   ``body.spring_local`` times the larger nearest-neighbour distance of
+   their two cells;
 2. the spring graph's connectivity ("fully connected", MODEL.md section 7);
 3. uniform scaling about the centroid so the median spring is l_n;
 4. rest lengths: stress-free, or l_n for passive springs (``body.rest_mode``);
@@ -126,7 +128,7 @@ def build(embryo: Embryo, config: Config, seed) -> tuple[Body | None, BodyInfo]:
                               reason="no proper Delaunay triangle (collinear cells)")
     length = _lengths(pos, edges)
     m = float(np.median(length))
-    springs = edges[length <= b.spring_cutoff * m]
+    springs = edges[_keep_springs(pos, edges, length, m, b)]
 
     # 2. connectivity of the spring graph
     n_comp, label = _components(n, springs)
@@ -167,6 +169,21 @@ def build(embryo: Embryo, config: Config, seed) -> tuple[Body | None, BodyInfo]:
         ring_area=0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)),
         joggled=joggled, n_nudged=n_nudged, cpg_angle=angle)
     return body, info
+
+
+def _keep_springs(pos, edges, length, m, b) -> np.ndarray:
+    """(e,) bool: the Delaunay edges that become springs (MODEL.md section 5).
+
+    The median rule (length <= ``spring_cutoff`` * m) alone fails on thin
+    embryos, where slivers dominate the median; the local rule (length <=
+    ``spring_local`` times the larger nearest-neighbour distance of the two
+    end cells) removes the long cross-springs there (docs/model.md).
+    """
+    keep = length <= b.spring_cutoff * m
+    if b.spring_local > 0:
+        nn = cKDTree(pos).query(pos, k=2)[0][:, 1]                   # each cell's nearest neighbour
+        keep &= length <= b.spring_local * np.maximum(nn[edges[:, 0]], nn[edges[:, 1]])
+    return keep
 
 
 def _lengths(pos: np.ndarray, edges: np.ndarray) -> np.ndarray:

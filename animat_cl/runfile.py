@@ -263,7 +263,7 @@ def append_generation(path, offspring: Population, state: ESState, seconds: dict
 def read_config(path) -> tuple[Config, int]:
     with _open(path) as f:
         try:
-            return Config.from_toml_text(f.attrs["config_toml"]), int(f.attrs["seed"])
+            return Config.from_stored_toml(f.attrs["config_toml"]), int(f.attrs["seed"])
         except READ_ERRORS as e:
             raise RunFileError(f"run file {path}: unreadable config ({_one_line(e)})") from None
 

@@ -46,13 +46,22 @@ def cpg_rhs(body: Body, config: Config, c: np.ndarray) -> np.ndarray:
 
 
 def muscle_rest_lengths(body: Body, config: Config, c: np.ndarray) -> np.ndarray:
-    """(s,) rest lengths: L0 for passive springs; L0 (1 + (l_s/l_n - 1)(1 + y)/2) for muscles."""
+    """(s,) rest lengths L(t): L0 for passive springs; for muscles, with y in [-1, 1],
+
+    body.stroke "bounded":  L0 + (l_s/l_n - 1) min(L0, l_n) (1 + y)/2
+    body.stroke "relative": L0 (1 + (l_s/l_n - 1)(1 + y)/2)
+    so a muscle is L0 at y = -1 and shortest at y = +1.
+    """
     amp = config.cpg.rho * np.sqrt(config.cpg.sigma)
     active = body.muscle_cpg >= 0
     y = np.full(body.n_springs, -1.0)
     y[active] = np.clip(c[body.muscle_cpg[active], body.muscle_neuron[active]] / amp, -1.0, 1.0)
-    shortf = config.body.rest_short / config.body.rest_normal - 1.0
-    return body.rest_lengths * (1.0 + shortf * (1.0 + y) / 2.0)
+    b = config.body
+    shortf = b.rest_short / b.rest_normal - 1.0
+    L0 = body.rest_lengths
+    if b.stroke == "bounded":
+        return L0 + shortf * np.minimum(L0, b.rest_normal) * (1.0 + y) / 2.0
+    return L0 * (1.0 + shortf * (1.0 + y) / 2.0)
 
 
 def drag_forces(body: Body, config: Config, x: np.ndarray, v: np.ndarray) -> np.ndarray:

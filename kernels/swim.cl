@@ -63,8 +63,15 @@ static void forces(const body_t *B, global const real *restrict x, global const 
             const real dx = px[o] - px[i], dy = py[o] - py[i];
             const real len = SQRT(dx * dx + dy * dy);
             const real inv = R(1) / len;
-            /* muscle rest length: L0 at y = -1, L0 * l_s / l_n at y = +1 */
+            /* muscle rest length (swim_reference.muscle_rest_lengths): L0 at y = -1 */
+#ifdef STROKE_BOUNDED
+            /* body.stroke = "bounded": L0 - (1 - l_s/l_n) min(L0, l_n) at y = +1 */
+            const real L0i = L0[i];
+            const real L = L0i + R(SHORTF) * R(0.5) * (L0i < R(REST_N) ? L0i : R(REST_N)) * (R(1) + y[S[i]]);
+#else
+            /* body.stroke = "relative": L0 * l_s / l_n at y = +1 */
             const real L = L0[i] * (R(1) + R(SHORTF) * R(0.5) * (R(1) + y[S[i]]));
+#endif
             const real dvx = vx[o] - vx[i], dvy = vy[o] - vy[i];
             const real fm = R(STIFF) * (len - L) + R(DAMP) * (dvx * dx + dvy * dy) * inv;
             const real ex = fm * dx * inv, ey = fm * dy * inv;

@@ -54,6 +54,7 @@ import sys
 import time
 
 import h5py
+import numpy as np
 import pytest
 
 from animat_cl import runfile
@@ -125,7 +126,9 @@ def test_evolve_end_to_end(cli_run):
     # the printed lines show the stored history
     for line, bf in zip(gen_lines, info["best_fitness"]):
         assert f"best fitness {bf:.4g}".replace(" ", "") in line.replace(" ", "")
-    assert all(a >= b for a, b in zip(info["best_fitness"], info["best_fitness"][1:]))  # elitism
+    with h5py.File(run, "r") as f:  # the best parent is the best of the pool, offspring included
+        offspring = f["generations/fitness"][()]
+    assert all(b <= np.nanmin(row) for b, row in zip(info["best_fitness"], offspring))
 
 
 @needs_device

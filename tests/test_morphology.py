@@ -412,3 +412,49 @@ def test_near_collinear_chain_gets_no_body():
     # the old tolerance let it through: the test really exercises body.flat_triangle
     loose = CFG.replace(body={"flat_triangle": 1e-10})
     assert build(embryo(pos, cpg=[3, 7]), loose, 0)[0] is not None
+
+
+# ------------------------------------------------ local spring rule (c = body.spring_local)
+
+def thin_chain():
+    """A one-cell-wide chain (spacing 0.75, 0.05 noise across) with a small head.
+
+    Nearly collinear cells give Delaunay slivers, which dominate the median
+    edge, so the median rule alone keeps cross-springs several times the
+    cells' spacing (the chain champions of the first reference run).
+    """
+    rng = np.random.default_rng(3)
+    t = np.arange(24) * 0.75
+    pos = np.column_stack([40 + t, 35 + 0.05 * rng.standard_normal(24)])
+    return np.vstack([pos, [[38.5, 34.2], [38.9, 36.0], [37.6, 35.1], [39.2, 35.3]]])
+
+
+def _local_violations(pos, springs, c):
+    d = np.hypot(*(pos[:, None] - pos[None]).transpose(2, 0, 1)) + np.diag(np.full(len(pos), np.inf))
+    nn = d.min(axis=1)
+    length = np.hypot(*(pos[springs[:, 1]] - pos[springs[:, 0]]).T)
+    return int(np.count_nonzero(length > c * np.maximum(nn[springs[:, 0]], nn[springs[:, 1]])))
+
+
+def test_local_rule_drops_the_cross_springs_of_a_thin_chain():
+    pos = thin_chain()
+    old, old_info = build(embryo(pos, cpg=[10]), config_with(body={"spring_local": 0.0}), 1)
+    new, new_info = build(embryo(pos, cpg=[10]), CFG, 1)
+    c = CFG.body.spring_local
+    assert c == 2.5
+    assert _local_violations(pos, old.springs, c) >= 5      # the median rule keeps them (6 here)
+    assert _local_violations(pos, new.springs, c) == 0
+    assert new_info.connected and old_info.connected         # the chain itself holds together
+    kept = {tuple(s) for s in new.springs}
+    assert kept < {tuple(s) for s in old.springs}             # only springs were removed
+
+
+@pytest.mark.parametrize("make", ["hex", "jittered"])
+def test_local_rule_keeps_every_spring_of_a_compact_blob(make):
+    if make == "hex":
+        pos, _ = hex_patch(4)
+    else:
+        pos = hex_blob(np.random.default_rng(5), 120, jitter=0.25) * 0.95 + [50.0, 40.0]
+    old, _ = build(embryo(pos, cpg=[0]), config_with(body={"spring_local": 0.0}), 1)
+    new, _ = build(embryo(pos, cpg=[0]), CFG, 1)
+    np.testing.assert_array_equal(new.springs, old.springs)

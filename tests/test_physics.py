@@ -110,13 +110,20 @@ def test_cpg_convergence_order(make_evaluator, integrator, order, dts):
         assert e1 / e2 == pytest.approx(2.0**order, rel=0.15)  # measured 2.0-2.04, 4.06-4.13, 16.4-16.8
 
 
-@pytest.mark.parametrize("integrator,order,dts", ORDERS, ids=[o[0] for o in ORDERS])
+# Steps where each scheme is asymptotic on the swimmer: at coarser steps two
+# error terms of opposite sign still compete (Euler's ratio is -6.7 at
+# 0.04/0.02/0.01 under the bounded stroke, RK4's 19.8 at 0.16/0.08/0.04).
+SWIM_ORDERS = [("semi-implicit-euler", 1, (0.0025, 0.00125, 0.000625)), ("midpoint", 2, (0.04, 0.02, 0.01)),
+               ("rk4", 4, (0.08, 0.04, 0.02))]
+
+
+@pytest.mark.parametrize("integrator,order,dts", SWIM_ORDERS, ids=[o[0] for o in SWIM_ORDERS])
 def test_swim_distance_convergence_order(make_evaluator, swimmer, integrator, order, dts):
     d = [make_evaluator(config_with(swim=dict(dt=dt, t_sim=20.0, integrator=integrator))).evaluate([swimmer]).distance[0]
          for dt in dts]
     ratio = (d[0] - d[1]) / (d[1] - d[2])
-    # measured 2.04, 5.2, 30 (the coarse RK4 steps are not yet asymptotic)
-    assert 2.0**order * 0.75 < ratio < 2.0**order * 2.0
+    # Richardson ratio 2^order; measured 1.90, 3.91, 16.8
+    assert 2.0**order * 0.8 < ratio < 2.0**order * 1.25
 
 
 # -------------------------------------------------------------- mechanics
@@ -404,3 +411,38 @@ def test_evaluator_is_reusable(make_evaluator, swimmer):
     ev.simulate(swimmer, record_every=10)
     b = ev.evaluate([swimmer]).distance
     np.testing.assert_array_equal(a, b)
+
+
+# ------------------------------------------------------------ muscle stroke
+#
+# Worked by hand (l_n = 2, l_s = 1.2, so 1 - l_s/l_n = 0.4), y = u / amp:
+#   bounded:  L = L0 - 0.4 min(L0, 2) (1 + y)/2     relative: L = L0 - 0.4 L0 (1 + y)/2
+STROKE_CASES = [  # (L0, y, bounded L, relative L)
+    (1.5, -1.0, 1.5, 1.5), (1.5, 0.0, 1.2, 1.2), (1.5, 1.0, 0.9, 0.9),
+    (2.0, 1.0, 1.2, 1.2),
+    (5.0, -1.0, 5.0, 5.0), (5.0, 0.0, 4.6, 4.0), (5.0, 1.0, 4.2, 3.0),
+]
+
+
+@pytest.mark.parametrize("L0,y,bounded,relative", STROKE_CASES)
+def test_reference_stroke_law_by_hand(L0, y, bounded, relative):
+    from animat_cl.swim_reference import muscle_rest_lengths
+
+    body = Body.from_arrays([[0.0, 0.0], [L0, 0.0]], [[0, 1]], [0, 1], [0], [], muscle_cpg=[0], muscle_neuron=[0])
+    c = np.array([[y, np.sqrt(1.0 - y * y)]])  # on the limit cycle, amp = 1
+    for stroke, want in (("bounded", bounded), ("relative", relative)):
+        got = muscle_rest_lengths(body, config_with(body={"stroke": stroke}), c)
+        assert got[0] == pytest.approx(want, abs=1e-12)
+
+
+@pytest.mark.parametrize("L0,y,bounded,relative", STROKE_CASES)
+def test_kernel_stroke_law_by_hand(make_evaluator, L0, y, bounded, relative):
+    # omega = 0 holds the CPG at its start on the limit cycle, so y stays put and
+    # the damped two-cell rod settles at the muscle's rest length L(y)
+    body = Body.from_arrays([[0.0, 0.0], [L0, 0.0]], [[0, 1]], [0, 1], [0], [],
+                            cpg_state0=[[y, np.sqrt(1.0 - y * y)]], muscle_cpg=[0], muscle_neuron=[0])
+    for stroke, want in (("bounded", bounded), ("relative", relative)):
+        cfg = config_with(cpg={"omega": 0.0}, body={"stroke": stroke},
+                          swim=dict(dt=0.05, t_sim=100.0, integrator="midpoint"))
+        tr = make_evaluator(cfg).simulate(body, record_every=cfg.swim.n_steps)
+        assert np.linalg.norm(tr.positions[-1, 1] - tr.positions[-1, 0]) == pytest.approx(want, abs=1e-6)

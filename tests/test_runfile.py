@@ -11,6 +11,7 @@ import json
 import os
 import shutil
 import struct
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -18,8 +19,8 @@ import pytest
 
 from animat_cl import Config, __version__, runfile
 from animat_cl import es as es_mod
-from animat_cl.evolution import evolve, resume, run_generations
-from animat_cl.fitness import CASES, SWIM_CASES, assess
+from animat_cl.evolution import evolve, next_generation, resume, run_generations
+from animat_cl.fitness import CASES, SWIM_CASES
 from animat_cl.runfile import RunFileError
 
 TINY = {"swim": {"t_sim": 8.0}, "dev": {"steps": 7}}
@@ -185,8 +186,9 @@ def test_history_and_metadata_after_n_generations(four_generations):
         assert np.all(np.isnan(dist[~np.isin(case, swim_codes)]))
         np.testing.assert_array_equal(fit[np.isin(case, [CASES.index("swim")])],
                                       -dist[np.isin(case, [CASES.index("swim")])])
-        # elitism: the best parent is the best individual ever seen, never worse
-        np.testing.assert_array_equal(h["best_fitness"], np.minimum.accumulate(fit.min(axis=1)))
+        # the best parent is the best of the pool, this generation's offspring included; with
+        # re-evaluated parents it can be worse than an earlier generation's best draw
+        assert cfg.es.reevaluate and np.all(h["best_fitness"] <= fit.min(axis=1))
         np.testing.assert_array_equal(gen["best_fitness"][()], f["best/fitness"][()])
         np.testing.assert_array_equal(gen["best_distance"][()], f["best/distance"][()])
         assert f["best/seed"].dtype == np.uint64 and f["best/seed"].shape == (n,)
@@ -204,6 +206,30 @@ def test_history_and_metadata_after_n_generations(four_generations):
         assert stats["median_fitness"] == h["median_fitness"][g]
 
 
+def test_reevaluated_elitist_keeps_its_genome_but_gets_a_new_draw(four_generations):
+    path, cfg, _ = four_generations
+    with h5py.File(path, "r") as f:
+        fit, seed, off = f["best/fitness"][()], f["best/seed"][()], f["best/genomes/offsets"][()]
+        kinds, values = f["best/genomes/kinds"][()], f["best/genomes/values"][()]
+    genome = [(kinds[a:b].tobytes(), values[a:b].tobytes()) for a, b in zip(off[:-1], off[1:])]
+    kept = [g for g in range(1, len(fit)) if genome[g] == genome[g - 1]]
+    assert kept, "pick a run whose best survives a generation"
+    for g in kept:  # same individual, swum again with a fresh seed: a new draw is stored
+        assert seed[g] != seed[g - 1]
+    assert any(fit[g] != fit[g - 1] for g in kept)
+
+
+def test_without_reevaluation_the_best_never_gets_worse(tmp_path, make_evaluator):
+    cfg = tiny_config(generations=4).replace(es={"reevaluate": False})
+    path = tmp_path / "run.h5"
+    evolve(path, cfg, 3, evaluator=make_evaluator(cfg))
+    with h5py.File(path, "r") as f:
+        fit, best, seed = f["generations/fitness"][()], f["best/fitness"][()], f["best/seed"][()]
+    np.testing.assert_array_equal(best, np.minimum.accumulate(fit.min(axis=1)))  # elitists keep their draw
+    kept = [g for g in range(1, len(best)) if best[g] == best[g - 1]]
+    assert all(seed[g] == seed[g - 1] for g in kept)
+
+
 def test_every_group_and_dataset_has_an_about_attribute(four_generations):
     path, _, _ = four_generations
     missing = []
@@ -216,10 +242,7 @@ def _in_memory_run(cfg, seed, evaluator, generations):
     """The generation loop of evolution.run_generations, without a file."""
     state, rows = es_mod.new_state(seed), []
     for _ in range(generations):
-        off = es_mod.ask(state, cfg)
-        a = assess(off.genomes, off.seed, cfg, evaluator)
-        off.fitness, off.distance, off.case, off.n_cells = a.fitness, a.distance, a.case, a.n_cells
-        state = es_mod.tell(state, off, cfg)
+        state, off, _ = next_generation(state, cfg, evaluator)
         rows.append((off, state.parents.take([0])))
     return state, rows
 
@@ -524,3 +547,52 @@ def test_file_size_grows_with_the_history_only(tmp_path, make_evaluator):
     # without reuse of the replaced checkpoint's space, each generation would add a whole checkpoint
     assert growth < checkpoint_bytes / 2, (sizes, checkpoint_bytes)
     assert max(sizes) - min(sizes[1:]) < 4 * checkpoint_bytes, sizes
+
+
+# ------------------------------------------------------------- old run files
+
+REFERENCE_RUN = Path(__file__).resolve().parent.parent / "results" / "run-seed1.h5"
+
+
+def _strip_new_fields(path):
+    """Make ``path`` look written before the LEGACY fields existed."""
+    import tomli_w
+
+    from animat_cl.config import LEGACY, tomllib
+
+    with h5py.File(path, "r+") as f:
+        data = tomllib.loads(f.attrs["config_toml"])
+        for key in LEGACY:
+            sec, name = key.split(".")
+            del data[sec][name]
+            del f["config"].attrs[key]
+        f.attrs["config_toml"] = tomli_w.dumps(data)
+
+
+def test_an_old_config_reads_back_with_the_old_behaviour(tmp_path, make_evaluator):
+    from animat_cl.config import LEGACY
+
+    old = tiny_config(generations=3).replace(body={"stroke": "relative", "spring_local": 0.0},
+                                             es={"reevaluate": False})
+    assert {k: getattr(getattr(old, k.split(".")[0]), k.split(".")[1]) for k in LEGACY} == LEGACY
+    ev = make_evaluator(old)
+    a, b = tmp_path / "a.h5", tmp_path / "b.h5"
+    evolve(a, old, 5, evaluator=ev)                       # uninterrupted, 3 generations
+    evolve(b, old.replace(es={"generations": 2}), 5, evaluator=ev)
+    _strip_new_fields(b)
+    assert runfile.read_config(b)[0] == old.replace(es={"generations": 2})  # not today's defaults
+    resume(b, 3, evaluator=ev)                             # resumed as an old file
+    ha, hb = runfile.read_info(a).history, runfile.read_info(b).history
+    for name in ("best_fitness", "best_distance", "median_fitness", "swimmers"):
+        np.testing.assert_array_equal(ha[name], hb[name])
+
+
+@pytest.mark.skipif(not REFERENCE_RUN.exists(), reason="reference run retired")
+def test_the_reference_run_replays_to_its_stored_distance(capsys):
+    from animat_cl.cli import main
+
+    cfg, _ = runfile.read_config(REFERENCE_RUN)
+    assert (cfg.body.stroke, cfg.body.spring_local, cfg.es.reevaluate) == ("relative", 0.0, False)
+    assert main(["replay", str(REFERENCE_RUN), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["identical"] is True and round(out["stored_distance"], 2) == 91.93
