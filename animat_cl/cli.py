@@ -14,10 +14,13 @@ import signal
 import sys
 import threading
 
+import numpy as np
+
 from . import __version__
 from .config import Config, field_docs
 
 EXIT_USAGE = 2
+MAX_REPLAY_SEEDS = 100_000
 EXIT_INTERRUPTED = 130
 
 
@@ -116,7 +119,7 @@ def _info(args) -> int:
             "device": info.device, "package_version": info.version, "config": info.config.to_dict(),
             "best_fitness": _floats(h["best_fitness"]), "best_distance": _floats(h["best_distance"]),
             "median_fitness": _floats(h["median_fitness"]), "swimmers": [int(x) for x in h["swimmers"]],
-            "seconds_total": _floats(h["seconds_total"])}))
+            "seconds_total": _floats(h["seconds_total"]), **_robust_keys(info.robust)}))
         return 0
     es = info.config.es
     print(f"{info.path}: animat-cl {info.version} run, seed {info.seed}, device {info.device}")
@@ -127,7 +130,20 @@ def _info(args) -> int:
               f"best distance {_num(h['best_distance'][g])}, swimmers {int(h['swimmers'][g])}")
         print(f"  seconds per generation: mean {h['seconds_total'].mean():.1f} "
               f"(develop {h['seconds_develop'].mean():.1f}, swim {h['seconds_swim'].mean():.1f})")
+    r = info.robust
+    if r is not None:
+        print(f"  robust distance of the best of generation {r['generation']} (quote this): "
+              f"{_num(r['mean'])} +- {_num(r['sd'])} over {r['seeds']} eval seeds (min {_num(r['min'])}, "
+              f"max {_num(r['max'])})")
     return 0
+
+
+def _robust_keys(r) -> dict:
+    """The robust figure for ``info --json`` (None before a run has reached its end)."""
+    if r is None:
+        return {"robust_mean": None, "robust_sd": None, "robust_seeds": None, "robust_generation": None}
+    return {"robust_mean": _floats([r["mean"]])[0], "robust_sd": _floats([r["sd"]])[0],
+            "robust_seeds": r["seeds"], "robust_generation": r["generation"]}
 
 
 def _replay(args) -> int:
@@ -140,18 +156,32 @@ def _replay(args) -> int:
     done = runfile.read_info(args.run).generations_done
     gen = done - 1 if args.generation is None else args.generation
     genome, seed, fitness, stored = runfile.read_best(args.run, gen)
+    if args.seeds is not None and not 1 <= args.seeds <= MAX_REPLAY_SEEDS:
+        raise ValueError(f"--seeds must be between 1 and {MAX_REPLAY_SEEDS}, got {args.seeds}")
     body, case = build_body(develop(genome, config), config, seed)
+    evaluator = Evaluator(config, device=args.device)
     recomputed = float("nan")
     if body is not None:
-        recomputed = float(Evaluator(config, device=args.device).evaluate([body]).distance[0])
+        recomputed = float(evaluator.evaluate([body]).distance[0])
     same = (math.isnan(stored) and math.isnan(recomputed)) or stored == recomputed
+    out = {"generation": gen, "case": case, "stored_fitness": fitness,
+           "stored_distance": None if math.isnan(stored) else stored,
+           "recomputed_distance": None if math.isnan(recomputed) else recomputed, "identical": same}
+    if args.seeds:
+        from .replay import robust
+
+        r = robust(args.run, gen, args.seeds, evaluator=evaluator)
+        out.update({"seeds": [int(x) for x in r.seeds], "distances": _floats(r.distances),
+                    **{k: _floats([getattr(r, k)])[0] for k in ("mean", "sd", "min", "max")}})
     if args.json:
-        print(json.dumps({"generation": gen, "case": case, "stored_fitness": fitness,
-                          "stored_distance": None if math.isnan(stored) else stored,
-                          "recomputed_distance": None if math.isnan(recomputed) else recomputed, "identical": same}))
-    else:
-        print(f"generation {gen}: case {case}, stored distance {_num(stored)}, recomputed {_num(recomputed)}"
-              f" ({'identical' if same else 'DIFFERENT'})")
+        print(json.dumps(out))
+        return 0
+    print(f"generation {gen}: case {case}, stored distance {_num(stored)}, recomputed {_num(recomputed)}"
+          f" ({'identical' if same else 'DIFFERENT'})")
+    if args.seeds:
+        swum = int(np.isfinite(r.distances).sum())
+        print(f"{args.seeds} fresh eval seeds ({swum} swam): mean {_num(r.mean)}, sd {_num(r.sd)}, "
+              f"min {_num(r.min)}, max {_num(r.max)}")
     return 0
 
 
@@ -259,6 +289,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("replay", help="re-develop and re-swim the best individual of a generation")
     p.add_argument("run")
     p.add_argument("--generation", type=int, help="default: the last")
+    p.add_argument("--seeds", type=int, metavar="N",
+                   help="also swim it with N fresh eval seeds (derived from the run seed and G) in one launch: "
+                        "mean, sd, min, max")
     p.add_argument("--device")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_replay)

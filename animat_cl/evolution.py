@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, es, runfile
+from . import __version__, es, replay, runfile
 from .config import Config
 from .evaluator import Evaluator
 from .fitness import assess
@@ -51,11 +51,17 @@ def run_generations(path, config: Config, evaluator, until: int, on_generation=N
     safely on disk (``row``: the values just written, named as runfile.GEN_SCALARS).
     """
     state = runfile.load_state(path)
+    ran = False
     while state.generation < until:
         state, offspring, seconds = next_generation(state, config, evaluator)
         row = runfile.append_generation(path, offspring, state, seconds)
+        ran = True
         if on_generation is not None:
             on_generation(state.generation - 1, row)
+    info = runfile.read_info(path) if state.generation else None
+    if info is not None and (ran or info.robust is None or info.robust["generation"] != state.generation - 1):
+        # the run's last generation: store the final best's many-seed figure, the number to quote
+        runfile.write_robust(path, replay.robust(path, state.generation - 1, replay.ROBUST_SEEDS, evaluator))
     return state.generation
 
 

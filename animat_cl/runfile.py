@@ -63,6 +63,7 @@ class RunInfo:
     version: str
     generations_done: int
     history: dict  # name -> (G,) array of the GEN_SCALARS
+    robust: dict | None = None  # ROBUST_ATTRS of the final best (None until a run reaches its end)
 
 
 # ------------------------------------------------------------------ genomes
@@ -260,6 +261,44 @@ def append_generation(path, offspring: Population, state: ESState, seconds: dict
     return {name: np.asarray(stats[name], dtype=dt).item() for name, dt, _ in GEN_SCALARS}
 
 
+# The robust figure of a finished run: its final best swum with many fresh eval
+# seeds (animat_cl.replay.robust_seeds), the number to quote (docs/run-file.md).
+ROBUST_ATTRS = {
+    "robust_generation": "generation whose best was swum with the robust seeds",
+    "robust_seeds": "number of eval seeds (replay.robust_seeds of the run seed and that generation)",
+    "robust_mean": "mean swim distance over those seeds, body units",
+    "robust_sd": "sample standard deviation (ddof 1) of those distances",
+    "robust_min": "smallest of those distances",
+    "robust_max": "largest of those distances",
+    "robust_distances": "every distance, in seed order (NaN: not swimmable with that seed, or diverged)",
+}
+
+
+def write_robust(path, r) -> None:
+    """Store a ``replay.Robust`` as the run's robust figure (root attributes), atomically."""
+    values = {"robust_generation": int(r.generation), "robust_seeds": len(r.seeds), "robust_mean": r.mean,
+              "robust_sd": r.sd, "robust_min": r.min, "robust_max": r.max,
+              "robust_distances": np.asarray(r.distances, np.float64)}
+
+    def fill(f):
+        f.attrs.update(values)
+        f.attrs["robust_about"] = json.dumps(ROBUST_ATTRS)
+
+    _atomic(Path(path), fill, copy_from=Path(path))
+
+
+def _read_robust(f) -> dict | None:
+    if "robust_generation" not in f.attrs:
+        return None
+    out = {k.removeprefix("robust_"): f.attrs[k] for k in ROBUST_ATTRS}
+    out["distances"] = np.asarray(out["distances"], np.float64)
+    for k in ("generation", "seeds"):
+        out[k] = int(out[k])
+    for k in ("mean", "sd", "min", "max"):
+        out[k] = float(out[k])
+    return out
+
+
 def read_config(path) -> tuple[Config, int]:
     with _open(path) as f:
         try:
@@ -275,7 +314,8 @@ def read_info(path) -> RunInfo:
         try:
             done = int(f.attrs["generations_done"])
             hist = {name: f["generations"][name][:done] for name, _, _ in GEN_SCALARS}
-            return RunInfo(path, config, seed, str(f.attrs["device"]), str(f.attrs["package_version"]), done, hist)
+            return RunInfo(path, config, seed, str(f.attrs["device"]), str(f.attrs["package_version"]), done, hist,
+                           _read_robust(f))
         except READ_ERRORS as e:
             raise RunFileError(f"run file {path} is incomplete or corrupt: {_one_line(e)}") from None
 

@@ -344,30 +344,42 @@ def run_row(path, run: Run) -> dict:
 
     row = {"run": run.filename, **dict(run.values), "seed": run.seed}
     if not Path(path).exists():
-        return {**row, "generations": 0, "best_distance": math.nan, "best_fitness": math.nan, "seconds": 0.0}
+        return {**row, "generations": 0, "best_distance": math.nan, "best_fitness": math.nan,
+                "robust_mean": math.nan, "robust_sd": math.nan, "robust_seeds": 0, "seconds": 0.0}
     info = runfile.read_info(path)
     h = info.history
     last = info.generations_done - 1
+    r = info.robust or {"mean": math.nan, "sd": math.nan, "seeds": 0}
     return {**row, "generations": info.generations_done,
             "best_distance": float(h["best_distance"][last]) if last >= 0 else math.nan,
             "best_fitness": float(h["best_fitness"][last]) if last >= 0 else math.nan,
+            "robust_mean": r["mean"], "robust_sd": r["sd"], "robust_seeds": r["seeds"],
             "seconds": math.fsum(float(x) for x in h["seconds_total"])}
 
 
 def point_rows(rows: list[dict], keys) -> list[dict]:
-    """Per grid point: seeds, how many best parents swam, mean and std (ddof 1) of the last best distance."""
+    """Per grid point: seeds, how many best parents swam, mean and std (ddof 1) of the last best distance
+    and of the runs' robust means (the final best's many-seed mean, runfile.ROBUST_ATTRS)."""
     groups: dict = {}
     for r in rows:
         groups.setdefault(tuple(r[k] for k in keys), []).append(r)
     out = []
     for vals, rs in groups.items():
         d = [r["best_distance"] for r in rs if not math.isnan(r["best_distance"])]
-        mean = math.fsum(d) / len(d) if d else math.nan
-        std = math.sqrt(math.fsum((x - mean) ** 2 for x in d) / (len(d) - 1)) if len(d) > 1 else math.nan
+        mean, std = _mean_std(d)
+        robust_mean, robust_std = _mean_std([r["robust_mean"] for r in rs if not math.isnan(r["robust_mean"])])
         out.append({**dict(zip(keys, vals)), "seeds": len(rs), "swum": len(d),
                     "generations": min(r["generations"] for r in rs),
-                    "mean_best_distance": mean, "std_best_distance": std})
+                    "mean_best_distance": mean, "std_best_distance": std,
+                    "mean_robust_mean": robust_mean, "std_robust_mean": robust_std})
     return out
+
+
+def _mean_std(d: list) -> tuple[float, float]:
+    """Mean and sample std (ddof 1) of a list; NaN where undefined."""
+    mean = math.fsum(d) / len(d) if d else math.nan
+    std = math.sqrt(math.fsum((x - mean) ** 2 for x in d) / (len(d) - 1)) if len(d) > 1 else math.nan
+    return mean, std
 
 
 def _csv_value(v) -> str:

@@ -175,6 +175,53 @@ def test_replay_reproduces_the_stored_distance_exactly(cli_run, which):
 
 
 @needs_device
+def test_replay_seeds_is_repeatable_and_its_mean_is_the_mean_of_its_distances(cli_run, capsys):
+    run, _ = cli_run
+    outs = []
+    for _ in range(2):
+        assert main(["replay", str(run), "--generation", "1", "--seeds", "7", "--json"]) == 0
+        outs.append(json.loads(capsys.readouterr().out))
+    a, b = outs
+    assert a == b  # the seeds derive from the run seed and the generation only
+    assert len(a["seeds"]) == len(set(a["seeds"])) == 7 and len(a["distances"]) == 7
+    d = np.array([np.nan if x is None else x for x in a["distances"]])
+    assert np.isfinite(d).all()  # the stored best of a tiny run swims with every seed
+    assert a["mean"] == pytest.approx(d.mean(), rel=1e-12)
+    assert a["sd"] == pytest.approx(d.std(ddof=1), rel=1e-12)
+    assert (a["min"], a["max"]) == (d.min(), d.max())
+    assert a["stored_distance"] == runfile.read_best(run, 1)[3]
+    assert len(set(d)) > 1  # fresh seeds give other links and phases, so other distances
+    # another generation has other seeds
+    assert main(["replay", str(run), "--generation", "2", "--seeds", "7", "--json"]) == 0
+    assert set(json.loads(capsys.readouterr().out)["seeds"]).isdisjoint(a["seeds"])
+    # the text form prints the same numbers
+    assert main(["replay", str(run), "--generation", "1", "--seeds", "7"]) == 0
+    text = capsys.readouterr().out
+    assert f"mean {a['mean']:.4g}" in text and f"sd {a['sd']:.4g}" in text
+
+
+@needs_device
+def test_info_reports_the_robust_figure_that_replay_seeds_30_gives(cli_run, capsys):
+    run, _ = cli_run
+    info = info_json(run)
+    assert info["robust_seeds"] == 30 and info["robust_generation"] == 2
+    assert main(["replay", str(run), "--seeds", "30", "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert (info["robust_mean"], info["robust_sd"]) == (rep["mean"], rep["sd"])
+    assert main(["info", str(run)]) == 0
+    assert f"{rep['mean']:.4g} +- {rep['sd']:.4g} over 30 eval seeds" in capsys.readouterr().out
+
+
+@needs_device
+@pytest.mark.parametrize("n", ["0", "-3", "100001"])
+def test_replay_with_a_bad_seed_count_exits_2(cli_run, capsys, n):
+    run, _ = cli_run
+    assert main(["replay", str(run), "--seeds", n]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--seeds" in err[0]
+
+
+@needs_device
 def test_replay_of_a_generation_not_in_the_file_exits_2(cli_run, capsys):
     run, _ = cli_run
     assert main(["replay", str(run), "--generation", "3"]) == 2

@@ -115,7 +115,7 @@ def test_sweep_makes_complete_runs_and_a_summary_matching_info(reference, capsys
     csv_rows = read_csv(out / sweep.SUMMARY)
     assert [r["run"] for r in csv_rows] == [r["run"] for r in rows]
     assert list(csv_rows[0]) == ["run", "dev.steps", "seed", "generations", "best_distance", "best_fitness",
-                                 "seconds"]
+                                 "robust_mean", "robust_sd", "robust_seeds", "seconds"]
     for row, crow in zip(rows, csv_rows):
         info = info_json(out / row["run"], capsys)
         assert info["generations_done"] == 3 == row["generations"] == int(crow["generations"])
@@ -127,6 +127,12 @@ def test_sweep_makes_complete_runs_and_a_summary_matching_info(reference, capsys
             assert (math.isnan(value) and last is None) or value == last
         assert row["best_fitness"] == float(crow["best_fitness"]) == info["best_fitness"][-1]
         assert row["seconds"] == float(crow["seconds"]) == math.fsum(info["seconds_total"])
+        # the robust figure of the final best, as info --json has it
+        assert info["robust_seeds"] == row["robust_seeds"] == int(crow["robust_seeds"]) == 30
+        for key in ("robust_mean", "robust_sd"):
+            want = info[key]
+            for value in (row[key], float(crow[key])):
+                assert (math.isnan(value) and want is None) or value == want
     # per grid point: mean and std (ddof 1) over the seeds whose best swam
     points = read_csv(out / sweep.POINTS)
     assert [int(p["dev.steps"]) for p in points] == [6, 7]
@@ -138,6 +144,11 @@ def test_sweep_makes_complete_runs_and_a_summary_matching_info(reference, capsys
             assert float(p["mean_best_distance"]) == pytest.approx(d.mean(), rel=1e-12)
         if len(d) > 1:
             assert float(p["std_best_distance"]) == pytest.approx(d.std(ddof=1), rel=1e-12)
+        m = np.array([r["robust_mean"] for r in rows if r["dev.steps"] == int(p["dev.steps"])])
+        m = m[~np.isnan(m)]
+        if len(m) > 1:
+            assert float(p["mean_robust_mean"]) == pytest.approx(m.mean(), rel=1e-12)
+            assert float(p["std_robust_mean"]) == pytest.approx(m.std(ddof=1), rel=1e-12)
 
 
 @needs_device
@@ -202,7 +213,8 @@ def test_cli_sweep_on_its_own_local_cluster(tmp_path, capsys):
     captured = capsys.readouterr()
     assert "Traceback" not in captured.err and "1/1" in captured.err  # the progress bar
     lines = captured.out.splitlines()
-    assert lines[0].split() == ["run", "seed", "generations", "best_distance", "best_fitness", "seconds"]
+    assert lines[0].split() == ["run", "seed", "generations", "best_distance", "best_fitness", "robust_mean", "robust_sd",
+                                "robust_seeds", "seconds"]
     assert lines[2].split()[:3] == ["seed7.h5", "7", "3"]
     assert runfile.read_info(tmp_path / "runs" / "seed7.h5").generations_done == 3
     assert lines[-1] == f"summary: {tmp_path / 'runs' / sweep.SUMMARY}, {tmp_path / 'runs' / sweep.POINTS}"

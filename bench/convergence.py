@@ -1,0 +1,112 @@
+"""Are evolved distances converged in dt?  (issue "Trustworthy fitness")
+
+For each run file: the checkpoint's parents and the stored bests of
+``--generations`` (default: every tenth and the last), each swum with its
+stored eval seed at each step of ``--dts`` and at a quarter of it, under the
+run's own config otherwise.  A body is *unconverged* at dt when its distance
+changes by more than ``--tolerance`` (2 %) relative when dt is quartered.
+Also reports, with ``--rank``, how many of the parents would change rank.
+
+    python bench/convergence.py RUN.h5 [RUN2.h5 ...] [--dts 0.08,0.04] [--integrator rk4]
+                                [--generations 0,50,99] [--tolerance 0.02] [--markdown]
+
+Prints one JSON line per run and dt (and a markdown table with ``--markdown``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+
+import numpy as np
+
+from animat_cl import Evaluator, develop, runfile
+from animat_cl.fitness import SWIM_CASES
+from animat_cl.morphology import build_body
+
+
+def bodies_of(path, generations):
+    """[(label, body)] of the checkpoint's parents and the stored bests of ``generations``."""
+    config, _ = runfile.read_config(path)
+    done = runfile.read_info(path).generations_done
+    items = [(f"best{g}", *runfile.read_best(path, g)[:2]) for g in generations if 0 <= g < done]
+    parents = runfile.load_state(path).parents
+    items += [(f"parent{i}", gen, int(s)) for i, (gen, s) in enumerate(zip(parents.genomes, parents.seed))]
+    out = []
+    for label, genome, seed in items:
+        body, case = build_body(develop(genome, config), config, seed)
+        if case in SWIM_CASES:
+            out.append((label, body))
+    return config, done, out
+
+
+def study(path, dts, integrator, generations, tol):
+    config, done, bodies = bodies_of(path, generations)
+    labels = [lab for lab, _ in bodies]
+    rows = []
+    for dt in dts:
+        dist = {}
+        secs = {}
+        for h in (dt, dt / 4):
+            cfg = config.replace(swim={"dt": h, "integrator": integrator or config.swim.integrator})
+            t0 = time.perf_counter()
+            dist[h] = Evaluator(cfg).evaluate([b for _, b in bodies]).distance
+            secs[h] = time.perf_counter() - t0
+        a, b = dist[dt], dist[dt / 4]
+        change = np.abs(a - b) / np.abs(b)
+        bad = ~(change <= tol)  # NaN (diverged) counts as unconverged
+        par = np.array([lab.startswith("parent") for lab in labels])
+        best = ~par
+        final = np.array([lab == f"best{done - 1}" for lab in labels])
+        rows.append({
+            "bench": "convergence", "run": str(path), "generations_done": done,
+            "integrator": integrator or config.swim.integrator, "dt": dt, "tolerance": tol,
+            "parents": int(par.sum()), "parents_unconverged": int((bad & par).sum()),
+            "parents_unconverged_share": round(float((bad & par).mean() / max(par.mean(), 1e-300)), 4),
+            "bests": int(best.sum()), "bests_unconverged": int((bad & best).sum()),
+            "final_best_unconverged": bool((bad & final).any()),
+            "max_change": float(np.nanmax(change)) if np.isfinite(change).any() else None,
+            "median_change": float(np.nanmedian(change)) if np.isfinite(change).any() else None,
+            "diverged": int(np.isnan(a).sum() + np.isnan(b).sum()),
+            "worst": [{"body": labels[i], "d_dt": float(a[i]), "d_dt_over_4": float(b[i])}
+                      for i in np.argsort(-np.nan_to_num(change, nan=np.inf))[:3]],
+            "seconds_dt": round(secs[dt], 2), "seconds_dt_over_4": round(secs[dt / 4], 2),
+            "machine": {"host": platform.node(), "cores": os.cpu_count(), "python": platform.python_version()},
+        })
+    return rows
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("runs", nargs="+")
+    ap.add_argument("--dts", default="0.08")
+    ap.add_argument("--integrator", default=None, help="default: each run's own")
+    ap.add_argument("--generations", default=None, help="default: every tenth and the last")
+    ap.add_argument("--tolerance", type=float, default=0.02)
+    ap.add_argument("--markdown", action="store_true")
+    args = ap.parse_args()
+    dts = [float(x) for x in args.dts.split(",")]
+    table = []
+    for path in args.runs:
+        done = runfile.read_info(path).generations_done
+        gens = ([int(x) for x in args.generations.split(",")] if args.generations
+                else sorted(set(range(0, done, 10)) | {done - 1}))
+        for row in study(path, dts, args.integrator, gens, args.tolerance):
+            print(json.dumps(row), flush=True)
+            table.append(row)
+    if args.markdown:
+        print("\n| run | generations | integrator | dt | parents > 2 % off at dt/4 | stored bests > 2 % off "
+              "| final best | max change | median change |")
+        print("|---|---|---|---|---|---|---|---|---|")
+        for r in table:
+            print(f"| {os.path.basename(r['run'])} | {r['generations_done']} | {r['integrator']} | {r['dt']} | "
+                  f"{r['parents_unconverged']} of {r['parents']} | {r['bests_unconverged']} of {r['bests']} | "
+                  f"{'unconverged' if r['final_best_unconverged'] else 'converged'} | "
+                  f"{r['max_change']:.2%} | {r['median_change']:.3%} |")
+
+
+if __name__ == "__main__":
+    main()
