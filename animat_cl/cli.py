@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import signal
 import sys
 import threading
@@ -20,6 +21,7 @@ from . import __version__
 from .config import Config, field_docs
 
 EXIT_USAGE = 2
+WORKERS_HELP = "processes that develop the genomes (default: one per core; results do not depend on it)"
 MAX_REPLAY_SEEDS = 100_000
 EXIT_INTERRUPTED = 130
 
@@ -82,7 +84,8 @@ def _evolve(args) -> int:
     evaluator = Evaluator(cfg, device=args.device)  # device errors before any output
     bar, report = _progress(cfg.es.generations, 0, args.quiet)
     with bar:
-        done = evolve(out, cfg, args.seed, force=args.force, on_generation=report, evaluator=evaluator)
+        done = evolve(out, cfg, args.seed, force=args.force, on_generation=report, evaluator=evaluator,
+                      workers=_workers(args))
     print(f"{out}: {done} generations")
     return 0
 
@@ -99,9 +102,21 @@ def _resume(args) -> int:
     evaluator = Evaluator(info.config, device=args.device)
     bar, report = _progress(until, info.generations_done, args.quiet)
     with bar:
-        done = resume(args.run, until, on_generation=report, evaluator=evaluator)
+        done = resume(args.run, until, on_generation=report, evaluator=evaluator, workers=_workers(args))
     print(f"{args.run}: {done} generations")
     return 0
+
+
+MAX_WORKERS = 256
+
+
+def _workers(args) -> int:
+    """Development processes: --workers, else one per core this process may use."""
+    if args.workers is None:
+        return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
+    if not 1 <= args.workers <= MAX_WORKERS:
+        raise ValueError(f"--workers must be between 1 and {MAX_WORKERS}, got {args.workers}")
+    return args.workers
 
 
 def _floats(a) -> list:
@@ -272,6 +287,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="run file (default run-seed<S>.h5)")
     p.add_argument("--force", action="store_true", help="overwrite an existing run file")
     p.add_argument("--quiet", action="store_true", help="no progress bar, plain lines")
+    p.add_argument("--workers", type=int, metavar="N", help=WORKERS_HELP)
     p.set_defaults(func=_evolve)
 
     p = sub.add_parser("resume", help="continue a run from its last complete generation")
@@ -279,6 +295,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--generations", type=int, help="total generations to reach (default: the run's config)")
     p.add_argument("--device")
     p.add_argument("--quiet", action="store_true")
+    p.add_argument("--workers", type=int, metavar="N", help=WORKERS_HELP)
     p.set_defaults(func=_resume)
 
     p = sub.add_parser("info", help="summary of a run file")

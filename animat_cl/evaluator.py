@@ -136,7 +136,7 @@ class Trajectory:
 class Evaluator:
     """Builds kernels/swim.cl for one config and device; swims batches of bodies."""
 
-    def __init__(self, config: Config | None = None, device=None):
+    def __init__(self, config: Config | None = None, device=None, extra_options=()):
         import pyopencl as cl
 
         self.config = config or Config()
@@ -148,6 +148,7 @@ class Evaluator:
             raise DeviceError(f"device {self.device_name} has no float64 support; use swim.precision = 'float32'")
         self.real = np.float64 if self.fp64 else np.float32
         self.queue = cl.CommandQueue(self.context)
+        self.extra_options = list(extra_options)  # e.g. bench/generation.py's -DBENCH_NO_* cost split
         src = (kernel_dir() / "swim.cl").read_text()
         self.program = cl.Program(self.context, src).build(options=self.build_options())
         self.kernel = self.program.swim
@@ -184,7 +185,7 @@ class Evaluator:
         cell_w, cpg_w = SCRATCH[w.integrator]
         opts += [f"-DCELL_W={cell_w}", f"-DCPG_W={cpg_w}"]
         opts += [f"-D{k}={float(v)!r}" for k, v in consts.items()]
-        return opts
+        return opts + self.extra_options
 
     def _run(self, batch: Batch, record_every: int):
         import pyopencl as cl

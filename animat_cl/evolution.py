@@ -19,12 +19,13 @@ from .evaluator import Evaluator
 from .fitness import assess
 
 
-def next_generation(state: es.ESState, config: Config, evaluator) -> tuple[es.ESState, es.Population, dict]:
+def next_generation(state: es.ESState, config: Config, evaluator, workers: int = 1
+                    ) -> tuple[es.ESState, es.Population, dict]:
     """One generation: ask, evaluate (offspring and, with ``es.reevaluate``, the parents), tell.
 
     Returns ``(state after selection, evaluated offspring, seconds)``; seconds
     has the keys develop, build, swim and total.  Offspring and re-evaluated
-    parents are swum in one launch.
+    parents are swum in one launch; ``workers`` processes develop them (same results).
     """
     t0 = time.perf_counter()
     offspring = es.ask(state, config)
@@ -32,7 +33,7 @@ def next_generation(state: es.ESState, config: Config, evaluator) -> tuple[es.ES
     genomes, seeds = offspring.genomes, offspring.seed
     if again is not None:
         genomes, seeds = genomes + again.genomes, np.concatenate([seeds, again.seed])
-    a = assess(genomes, seeds, config, evaluator)
+    a = assess(genomes, seeds, config, evaluator, workers=workers)
     results = [np.asarray(x) for x in (a.fitness, a.distance, a.case, a.n_cells)]
     lam = len(offspring)
     offspring = offspring.evaluated(*(x[:lam] for x in results))
@@ -44,7 +45,7 @@ def next_generation(state: es.ESState, config: Config, evaluator) -> tuple[es.ES
     return state, offspring, seconds
 
 
-def run_generations(path, config: Config, evaluator, until: int, on_generation=None) -> int:
+def run_generations(path, config: Config, evaluator, until: int, on_generation=None, workers: int = 1) -> int:
     """Evaluate generations until ``until`` are done; returns the number done.
 
     ``on_generation(generation, row)`` is called after each generation is
@@ -53,7 +54,7 @@ def run_generations(path, config: Config, evaluator, until: int, on_generation=N
     state = runfile.load_state(path)
     ran = False
     while state.generation < until:
-        state, offspring, seconds = next_generation(state, config, evaluator)
+        state, offspring, seconds = next_generation(state, config, evaluator, workers)
         row = runfile.append_generation(path, offspring, state, seconds)
         ran = True
         if on_generation is not None:
@@ -66,17 +67,18 @@ def run_generations(path, config: Config, evaluator, until: int, on_generation=N
 
 
 def evolve(path, config: Config, seed: int, device=None, force: bool = False, on_generation=None,
-           evaluator=None) -> int:
-    """A new run of ``config.es.generations`` generations into ``path``."""
+           evaluator=None, workers: int = 1) -> int:
+    """A new run of ``config.es.generations`` generations into ``path`` (``workers``: development processes)."""
     evaluator = evaluator or Evaluator(config, device=device)
     runfile.create(path, config, seed, evaluator.device_name, __version__, force=force)
-    return run_generations(path, config, evaluator, config.es.generations, on_generation)
+    return run_generations(path, config, evaluator, config.es.generations, on_generation, workers)
 
 
-def resume(path, generations: int | None = None, device=None, on_generation=None, evaluator=None) -> int:
+def resume(path, generations: int | None = None, device=None, on_generation=None, evaluator=None,
+           workers: int = 1) -> int:
     """Continue the run in ``path`` up to ``generations`` in total (default: its config's)."""
     path = Path(path)
     config, _ = runfile.read_config(path)
     until = config.es.generations if generations is None else generations
     evaluator = evaluator or Evaluator(config, device=device)
-    return run_generations(path, config, evaluator, until, on_generation)
+    return run_generations(path, config, evaluator, until, on_generation, workers)

@@ -69,27 +69,46 @@ def case_fitness(case: str, n_cells: int, distance: float, config: Config) -> fl
     raise ValueError(f"unknown fitness case {case!r}")
 
 
-def assess(genomes: list[Genome], seeds, config: Config, evaluator) -> Assessment:
-    """Fitness of every genome; ``seeds[i]`` is genome i's eval seed (body building)."""
-    genomes = list(genomes)
-    seeds = list(seeds)
-    if len(seeds) != len(genomes):
-        raise ValueError(f"assess: {len(genomes)} genomes but {len(seeds)} seeds")
-    n = len(genomes)
-    # One genome at a time: an embryo carries its TF fields (about 1 MB), so
-    # only the bodies are kept; memory stays linear in the bodies swum.
-    bodies, cases, n_cells = [], [], np.zeros(n, np.int64)
+def grow(genomes: list[Genome], seeds, config: Config) -> tuple[list, list, list, float, float]:
+    """Develop and build each genome: (bodies, cases, n_cells, seconds developing, seconds building).
+
+    One genome at a time: an embryo carries its TF fields (about 1 MB), so
+    only the bodies are kept; memory stays linear in the bodies swum.
+    """
+    bodies, cases, n_cells = [], [], []
     t_dev = t_build = 0.0
-    for i, (g, seed) in enumerate(zip(genomes, seeds)):
+    for g, seed in zip(genomes, seeds):
         t0 = time.perf_counter()
         emb = develop(g, config)
         t1 = time.perf_counter()
         body, case = build_body(emb, config, seed)
         t_build += time.perf_counter() - t1
         t_dev += t1 - t0
-        n_cells[i] = emb.n_cells
+        n_cells.append(emb.n_cells)
         bodies.append(body)
         cases.append(case)
+    return bodies, cases, n_cells, t_dev, t_build
+
+
+def assess(genomes: list[Genome], seeds, config: Config, evaluator, workers: int = 1) -> Assessment:
+    """Fitness of every genome; ``seeds[i]`` is genome i's eval seed (body building).
+
+    ``workers`` > 1 develops and builds the genomes in that many processes
+    (``parallel.grow``); the results are bit-identical to ``workers`` = 1.
+    The swim is one launch either way.
+    """
+    genomes = list(genomes)
+    seeds = list(seeds)
+    if len(seeds) != len(genomes):
+        raise ValueError(f"assess: {len(genomes)} genomes but {len(seeds)} seeds")
+    n = len(genomes)
+    if workers > 1:
+        from .parallel import grow as grow_in_pool
+
+        bodies, cases, n_cells, t_dev, t_build = grow_in_pool(genomes, seeds, config, workers)
+    else:
+        bodies, cases, n_cells, t_dev, t_build = grow(genomes, seeds, config)
+    n_cells = np.asarray(n_cells, np.int64).reshape(n)
     t2 = time.perf_counter()
     swim_idx = [i for i, c in enumerate(cases) if c in SWIM_CASES]
     distance = np.full(n, np.nan)

@@ -49,7 +49,16 @@ def deposit(fields: np.ndarray, points: np.ndarray, amounts: np.ndarray) -> None
     species = np.arange(m) * (W * H)
     flat_idx = (species[None, :] + idx[:, None]).ravel()                 # (4p * m,)
     vals = (np.tile(amounts, (4, 1)) * wt[:, None]).ravel()
-    fields += np.bincount(flat_idx, weights=vals, minlength=m * W * H).reshape(m, W, H)
+    # bincount over the touched points only: each point's sum is added up in
+    # the same order as a full-grid bincount, so the result is bit-identical,
+    # without building and adding a whole (m, W, H) array per step
+    points, slot = np.unique(flat_idx, return_inverse=True)
+    sums = np.bincount(slot.ravel(), weights=vals, minlength=len(points))
+    if fields.flags.c_contiguous:
+        flat = fields.reshape(-1)  # a view: the update lands in fields
+        flat[points] += sums
+    else:
+        np.put(fields, points, fields.flat[points] + sums)
 
 
 def diffuse(fields: np.ndarray, rates: np.ndarray) -> np.ndarray:

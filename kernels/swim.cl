@@ -51,7 +51,9 @@ static void forces(const body_t *B, global const real *restrict x, global const 
         Fy[i] = R(0);
     }
     /* Springs and dashpots, slot by slot; cell i owns slot (d, i) for
-     * i < out_len[d] and keeps the force, its partner gets the reaction. */
+     * i < out_len[d] and keeps the force, its partner gets the reaction.
+     * (BENCH_NO_* switch a term off for bench/generation.py's cost split.) */
+#ifndef BENCH_NO_SPRINGS
     for (int d = 0; d < B->Do; ++d) {
         const int nd = B->out_len[d];
         global const int *restrict P = B->partner + d * n;
@@ -81,9 +83,11 @@ static void forces(const body_t *B, global const real *restrict x, global const 
             gy[i] = ey;
         }
     }
+#endif
     /* Quadratic drag on each ring entry, Eqs. (10)-(16), stored negated:
      * every entry of the in-table is subtracted. */
     global real *restrict qx = fx + (m - 1 - b), *restrict qy = fy + (m - 1 - b);
+#ifndef BENCH_NO_DRAG
     for (int r = 0; r < b; ++r) {
         const int c = B->rc[r], p = B->rp[r], q = B->rn[r];
         real tx = px[p] - px[q], ty = py[p] - py[q];              /* Eq. (13) */
@@ -102,6 +106,7 @@ static void forces(const body_t *B, global const real *restrict x, global const 
         qx[r] = -(ft * tx + fn * nx);
         qy[r] = -(ft * ty + fn * ny);
     }
+#endif
     /* Reactions and drag, gathered slot by slot. */
     for (int d = 0; d < B->Di; ++d) {
         global const int *restrict idx = B->in_idx + d * n;
@@ -127,6 +132,12 @@ static void cpg_rhs(const body_t *B, global const real *restrict c, global real 
     for (int i = 0; i < k; ++i) {
         const real u = c[i], v = c[k + i];
         const real q = R(LAM_RHO2) * (u * u + v * v - R(RHO2_SIGMA));   /* Eq. (2) */
+#ifdef BENCH_NO_COUPLING
+        gu[i] = -q * u - R(OMEGA) * v;  /* uncoupled: the oscillators stay on their limit cycle */
+        gv[i] = R(OMEGA) * u - q * v;
+    }
+    return;
+#endif
         gu[i] = -q * u - R(OMEGA) * v - R(CPG_K) * B->deg[i] * u;
         gv[i] = R(OMEGA) * u - q * v - R(CPG_K) * B->deg[i] * v;
     }
@@ -246,6 +257,10 @@ __kernel void swim(const int n_bodies, const int n_steps, const int record_every
     B.y = yscr + 2 * ko + id;
     B.f[B.m - 1] = R(0);       /* the in-table's padding entry */
     B.f[2 * B.m - 1] = R(0);
+#if defined(BENCH_NO_SPRINGS) || defined(BENCH_NO_DRAG)
+    for (int i = 0; i < 2 * B.m; ++i)  /* the switched-off term's entries stay zero */
+        B.f[i] = R(0);
+#endif
     const int n = B.n, k = B.k;
 
     global real *restrict x = state + 4 * co;  /* [px | py] */
