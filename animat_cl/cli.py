@@ -1,8 +1,11 @@
 """The ``animat-cl`` command line: evolve, resume, info, replay, plot, sweep, devices, config.
 
-Errors a user can cause (bad config, unknown device, missing, truncated or
-corrupt run file, existing output) print one line on stderr and exit with
-code 2, without a traceback, and overwrite nothing.
+Errors a user can cause (bad config or value, unknown device, missing,
+truncated, corrupt, damaged, read-only or busy run file, existing output)
+are ``errors.UserError``; they and OS errors (a missing or read-only folder,
+a full disk) print one line on stderr that names the file and exit with
+code 2, without a traceback, and overwrite nothing.  Any other exception is
+a bug and shows its traceback.
 """
 
 from __future__ import annotations
@@ -10,15 +13,18 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import signal
 import sys
 import threading
 
 from . import __version__
 from .config import Config, field_docs
+from .errors import UserError
 
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
+EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE: what a shell reports for a writer whose reader went away
 
 
 class _Interrupted(Exception):
@@ -63,40 +69,40 @@ def _load_config(args) -> Config:
     return cfg.replace(**over) if over else cfg
 
 
+def _run_file(args) -> str:
+    """The run file of evolve (``--out``, default run-seed<S>.h5) or resume."""
+    return args.run if args.command == "resume" else args.out or f"run-seed{args.seed}.h5"
+
+
 def _evolve(args) -> int:
-    from .evolution import evolve
-
-    from pathlib import Path
-
-    from .runfile import RunFileError
+    from .evaluator import Evaluator
+    from .evolution import evolve, writer
 
     cfg = _load_config(args)
-    out = args.out or f"run-seed{args.seed}.h5"
-    if Path(out).exists() and not args.force:
-        raise RunFileError(f"{out} exists; choose another --out or pass --force to overwrite it")
-    from .evaluator import Evaluator
-
-    evaluator = Evaluator(cfg, device=args.device)  # device errors before any output
-    bar, report = _progress(cfg.es.generations, 0, args.quiet)
-    with bar:
-        done = evolve(out, cfg, args.seed, force=args.force, on_generation=report, evaluator=evaluator)
+    out = _run_file(args)
+    # seed, output path and lock first, then the device: every refusal comes before any output
+    with writer(out, new=True, force=args.force, seed=args.seed):
+        evaluator = Evaluator(cfg, device=args.device)
+        bar, report = _progress(cfg.es.generations, 0, args.quiet)
+        with bar:
+            done = evolve(out, cfg, args.seed, force=args.force, on_generation=report, evaluator=evaluator)
     print(f"{out}: {done} generations")
     return 0
 
 
 def _resume(args) -> int:
     from . import runfile
-    from .evolution import resume
-
     from .evaluator import Evaluator
+    from .evolution import resume, writer
 
-    info = runfile.read_info(args.run)
-    runfile.load_state(args.run)  # a broken checkpoint fails here, before any output
-    until = args.generations if args.generations is not None else info.config.es.generations
-    evaluator = Evaluator(info.config, device=args.device)
-    bar, report = _progress(until, info.generations_done, args.quiet)
-    with bar:
-        done = resume(args.run, until, on_generation=report, evaluator=evaluator)
+    with writer(args.run, new=False):  # a read-only or busy file is refused before anything is read
+        info = runfile.read_info(args.run)
+        runfile.load_state(args.run)  # a broken checkpoint fails here, before any output
+        until = args.generations if args.generations is not None else info.config.es.generations
+        evaluator = Evaluator(info.config, device=args.device)
+        bar, report = _progress(until, info.generations_done, args.quiet)
+        with bar:
+            done = resume(args.run, until, on_generation=report, evaluator=evaluator)
     print(f"{args.run}: {done} generations")
     return 0
 
@@ -138,6 +144,8 @@ def _replay(args) -> int:
 
     config, _ = runfile.read_config(args.run)
     done = runfile.read_info(args.run).generations_done
+    if done == 0:
+        raise runfile.RunFileError(f"run file {args.run} holds no generation yet; nothing to replay")
     gen = done - 1 if args.generation is None else args.generation
     genome, seed, fitness, stored = runfile.read_best(args.run, gen)
     body, case = build_body(develop(genome, config), config, seed)
@@ -156,17 +164,21 @@ def _replay(args) -> int:
 
 
 def _plot(args) -> int:
-    from . import runfile
+    from pathlib import Path
+
+    from . import filesafe, runfile
     from .plots import plot_runs
 
-    for path in args.runs:  # check every file before drawing anything
+    for path in args.runs:  # check every file and the output folder before drawing anything
         runfile.read_info(path)
+    filesafe.check_folder(args.out or Path(args.runs[0]).parent, "plot output folder")
     gens = None
     if args.generations:
         try:
             gens = [int(x) for x in args.generations.split(",") if x.strip()]
         except ValueError:
-            raise ValueError(f"--generations must be a comma-separated list of integers, got {args.generations!r}")
+            raise UserError(f"--generations must be a comma-separated list of integers, "
+                            f"got {args.generations!r}") from None
     written = plot_runs(args.runs, out_dir=args.out, generations=gens, device=args.device)
     for name, path in written.items():
         print(f"{name}: {path}")
@@ -292,18 +304,46 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _one_line(text) -> str:
+    return " ".join(str(text).split())
+
+
+def _os_error(e: OSError, args) -> str:
+    """One line for an OS error: the file it concerns (else the command's files) and what went wrong."""
+    where = e.filename
+    if where is None:
+        names = [getattr(args, k, None) for k in ("run", "out", "spec", "file", "config")]
+        names += getattr(args, "runs", None) or []
+        where = ", ".join(str(n) for n in names if n) or "animat-cl"
+    what = _one_line(e.strerror or e)
+    return f"{where}: {what}" + (f" (-> {e.filename2})" if e.filename2 else "")
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     main_thread = threading.current_thread() is threading.main_thread()
     old = signal.signal(signal.SIGTERM, _on_signal) if main_thread else None
     try:
-        return args.func(args)
-    except ValueError as e:  # bad config, device, run file or input: one clear line
-        print(f"animat-cl: error: {e}", file=sys.stderr)
+        code = args.func(args)
+        sys.stdout.flush()  # here, so that a closed pipe is handled below and not at exit
+        return code
+    except UserError as e:  # bad config, value, device, run file or spec: one clear line
+        print(f"animat-cl: error: {_one_line(e)}", file=sys.stderr)
+        return EXIT_USAGE
+    except BrokenPipeError:  # `animat-cl info --json | head`: the reader has all it wanted
+        # Python would report the failed flush of stdout at exit: point it at /dev/null
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
+    except OSError as e:  # a missing or read-only folder, a full disk, ...: not a bug
+        print(f"animat-cl: error: {_os_error(e, args)}", file=sys.stderr)
         return EXIT_USAGE
     except (KeyboardInterrupt, _Interrupted):
-        print("animat-cl: interrupted; the run file holds every finished generation "
-              "(continue with: animat-cl resume RUN.h5)", file=sys.stderr)
+        run = _run_file(args) if args.command in ("evolve", "resume") else None
+        if run is not None and os.path.isfile(run):
+            print("animat-cl: interrupted; the run file holds every finished generation "
+                  f"(continue with: animat-cl resume {run})", file=sys.stderr)
+        else:
+            print("animat-cl: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     finally:
         if main_thread:

@@ -4,7 +4,8 @@ Every constant of the model is a field here, with its default from the paper
 (Tables 1-3) or from ``../shared/MODEL.md`` and a one-line description in the
 field's metadata (``doc``).  ``Config.from_dict`` overlays a nested dict on
 the defaults and rejects unknown sections, unknown keys, wrongly typed and
-out-of-range values with a ``ValueError`` that names the offending field.
+out-of-range values with a ``ConfigError`` (a ``UserError``, so a
+``ValueError``) that names the offending field.
 """
 
 from __future__ import annotations
@@ -23,9 +24,17 @@ else:  # pragma: no cover - exercised on Python 3.10 only
 
 import tomli_w
 
+from .errors import UserError
+
 INTEGRATORS = ("semi-implicit-euler", "midpoint", "rk4")
 PRECISIONS = ("float64", "float32")
 REST_MODES = ("stress-free", "normal")
+# the kernel counts integrator steps in a signed 32-bit int
+MAX_STEPS = 2**31 - 1
+
+
+class ConfigError(UserError):
+    """A config value, section, key or file that cannot be used."""
 
 
 def _f(default, doc, *, lo=None, hi=None, lo_open=False, choices=None):
@@ -46,35 +55,35 @@ class _Section:
             object.__setattr__(self, f.name, value)
             m = f.metadata
             if m.get("choices") is not None and value not in m["choices"]:
-                raise ValueError(f"config {name} = {value!r}: must be one of {list(m['choices'])}")
+                raise ConfigError(f"config {name} = {value!r}: must be one of {list(m['choices'])}")
             if isinstance(value, (int, float)):
                 if not math.isfinite(value):
-                    raise ValueError(f"config {name} = {value!r}: must be finite")
+                    raise ConfigError(f"config {name} = {value!r}: must be finite")
                 lo, hi = m.get("lo"), m.get("hi")
                 if lo is not None and (value < lo or (m.get("lo_open") and value == lo)):
                     op = ">" if m.get("lo_open") else ">="
-                    raise ValueError(f"config {name} = {value!r}: must be {op} {lo}")
+                    raise ConfigError(f"config {name} = {value!r}: must be {op} {lo}")
                 if hi is not None and value > hi:
-                    raise ValueError(f"config {name} = {value!r}: must be <= {hi}")
+                    raise ConfigError(f"config {name} = {value!r}: must be <= {hi}")
 
 
 def _coerce(name: str, value: Any, typ: type) -> Any:
     """Check ``value`` against the field type; an int is accepted for a float."""
     if typ is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ValueError(f"config {name} = {value!r}: expected a number, got {type(value).__name__}")
+            raise ConfigError(f"config {name} = {value!r}: expected a number, got {type(value).__name__}")
         return float(value)
     if typ is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ValueError(f"config {name} = {value!r}: expected an integer, got {type(value).__name__}")
+            raise ConfigError(f"config {name} = {value!r}: expected an integer, got {type(value).__name__}")
         return int(value)
     if typ is str:
         if not isinstance(value, str):
-            raise ValueError(f"config {name} = {value!r}: expected a string, got {type(value).__name__}")
+            raise ConfigError(f"config {name} = {value!r}: expected a string, got {type(value).__name__}")
         return value
     if typ is bool:
         if not isinstance(value, bool):
-            raise ValueError(f"config {name} = {value!r}: expected true or false, got {type(value).__name__}")
+            raise ConfigError(f"config {name} = {value!r}: expected true or false, got {type(value).__name__}")
         return value
     raise TypeError(f"config field {name} has unsupported type {typ}")  # a bug in this module
 
@@ -132,8 +141,11 @@ class SwimConfig(_Section):
     def __post_init__(self):
         super().__post_init__()
         n = self.t_sim / self.dt
+        if n > MAX_STEPS:
+            raise ConfigError(f"config swim.t_sim / swim.dt = {n:.4g} steps: at most {MAX_STEPS} "
+                              "(the kernel's step counter is 32-bit)")
         if abs(n - round(n)) > 1e-6 * max(1.0, n):
-            raise ValueError(f"config swim.t_sim = {self.t_sim} is not a whole number of swim.dt = {self.dt} steps")
+            raise ConfigError(f"config swim.t_sim = {self.t_sim} is not a whole number of swim.dt = {self.dt} steps")
 
 
 @dataclass(frozen=True)
@@ -141,14 +153,20 @@ class GenomeConfig(_Section):
     """Random genomes, MODEL.md section 2 (paper Table 3: 50 RUs and 50 SUs)."""
 
     _name = "genome"
-    n_ru: int = _f(50, "regulatory units in a random genome", lo=0)
-    n_su: int = _f(50, "structural units in a random genome", lo=0)
+    n_ru: int = _f(50, "regulatory units in a random genome (at most 10,000)", lo=0, hi=10_000)
+    n_su: int = _f(50, "structural units in a random genome (at most 10,000)", lo=0, hi=10_000)
     weight_tf: float = _f(0.3, "relative weight of TF among random SU kinds", lo=0.0)
     weight_div: float = _f(0.2, "relative weight of DIV", lo=0.0)
     weight_die: float = _f(0.05, "relative weight of DIE", lo=0.0)
     weight_neuron: float = _f(0.1, "relative weight of NEURON", lo=0.0)
     weight_other: float = _f(0.35, "relative weight of OTHER (does nothing)", lo=0.0)
     min_units: int = _f(2, "deletion never shrinks a genome below this many units", lo=0)
+
+    def __post_init__(self):
+        super().__post_init__()
+        # checked here, not first when generation 0 draws its genomes (after the run file exists)
+        if self.weight_tf + self.weight_div + self.weight_die + self.weight_neuron + self.weight_other <= 0:
+            raise ConfigError("config genome.weight_*: at least one SU kind weight must be positive")
 
 
 @dataclass(frozen=True)
@@ -167,10 +185,12 @@ class DevConfig(_Section):
     """Development on the 100 x 80 grid, MODEL.md section 4."""
 
     _name = "dev"
-    width: int = _f(100, "grid points along x (one per unit length)", lo=3)
-    height: int = _f(80, "grid points along y", lo=3)
+    width: int = _f(100, "grid points along x (one per unit length); at most 1,000: every TF field of an "
+                    "embryo is a width x height array", lo=3, hi=1000)
+    height: int = _f(80, "grid points along y (at most 1,000)", lo=3, hi=1000)
     steps: int = _f(9, "developmental steps", lo=0)
-    max_cells: int = _f(700, "cell cap; further divisions of a step are dropped (paper: 700)", lo=1)
+    max_cells: int = _f(700, "cell cap; further divisions of a step are dropped (paper: 700; at most 100,000)",
+                        lo=1, hi=100_000)
     cell_radius: float = _f(1.0, "developmental cell radius r_dev (neighbours settle about 1.9 apart)", lo=0.0, lo_open=True)
     maternal_x_affinity: float = _f(0.25, "affinity of the maternal gradient m_x = x / width", lo=0.0, hi=1.0)
     maternal_y_affinity: float = _f(0.75, "affinity of the maternal gradient m_y = y / height", lo=0.0, hi=1.0)
@@ -201,8 +221,9 @@ class ESConfig(_Section):
     """The evolution strategy, paper Table 3 and MODEL.md section 8."""
 
     _name = "es"
-    mu: int = _f(45, "parents per generation", lo=1)
-    lam: int = _f(300, "offspring per generation (lambda)", lo=1)
+    mu: int = _f(45, "parents per generation (at most es.lam)", lo=1, hi=100_000)
+    lam: int = _f(300, "offspring per generation (lambda); at most 100,000: every offspring's body is held in "
+                  "memory at once", lo=1, hi=100_000)
     elitists: int = _f(3, "best of parents and offspring that survive before the best offspring fill up to mu", lo=0)
     generations: int = _f(1000, "generations to run, counting the random generation 0", lo=1)
     sigma_init: float = _f(0.05, "initial mutation step size", lo=0.0, lo_open=True)
@@ -214,9 +235,9 @@ class ESConfig(_Section):
     def __post_init__(self):
         super().__post_init__()
         if self.elitists > self.mu:
-            raise ValueError(f"config es.elitists = {self.elitists} is more than es.mu = {self.mu}")
+            raise ConfigError(f"config es.elitists = {self.elitists} is more than es.mu = {self.mu}")
         if self.mu > self.lam:
-            raise ValueError(f"config es.mu = {self.mu} is more than es.lam = {self.lam}: not enough offspring to select from")
+            raise ConfigError(f"config es.mu = {self.mu} is more than es.lam = {self.lam}: not enough offspring to select from")
 
 
 @dataclass(frozen=True)
@@ -239,20 +260,20 @@ class Config:
 
     @classmethod
     def from_dict(cls, data: dict) -> "Config":
-        """Overlay ``{section: {key: value}}`` on the defaults (raises ``ValueError``)."""
+        """Overlay ``{section: {key: value}}`` on the defaults (raises ``ConfigError``)."""
         if not isinstance(data, dict):
-            raise ValueError(f"config must be a table of sections, got {type(data).__name__}")
+            raise ConfigError(f"config must be a table of sections, got {type(data).__name__}")
         sections = cls.sections()
         kwargs = {}
         for sec, values in data.items():
             if sec not in sections:
-                raise ValueError(f"config: unknown section [{sec}] (known: {', '.join(sections)})")
+                raise ConfigError(f"config: unknown section [{sec}] (known: {', '.join(sections)})")
             if not isinstance(values, dict):
-                raise ValueError(f"config [{sec}] must be a table, got {type(values).__name__}")
+                raise ConfigError(f"config [{sec}] must be a table, got {type(values).__name__}")
             known = {f.name for f in dataclasses.fields(sections[sec])}
             for key in values:
                 if key not in known:
-                    raise ValueError(f"config: unknown key {sec}.{key} (known: {', '.join(sorted(known))})")
+                    raise ConfigError(f"config: unknown key {sec}.{key} (known: {', '.join(sorted(known))})")
             kwargs[sec] = sections[sec](**values)
         return cls(**kwargs)
 
@@ -263,8 +284,8 @@ class Config:
         data = read_toml(path, "config file")
         try:
             return cls.from_dict(data)
-        except ValueError as e:
-            raise ValueError(f"config file {path}: {e}") from None
+        except ConfigError as e:
+            raise ConfigError(f"config file {path}: {e}") from None
 
     @classmethod
     def from_toml_text(cls, text: str) -> "Config":
@@ -285,19 +306,21 @@ class Config:
         merged = self.to_dict()
         for sec, values in sections.items():
             if sec not in merged:
-                raise ValueError(f"config: unknown section [{sec}]")
+                raise ConfigError(f"config: unknown section [{sec}]")
             merged[sec].update(values)
         return Config.from_dict(merged)
 
 
 def read_toml(path: Path, what: str) -> dict:
-    """Parse a TOML file; a missing file or bad TOML is a ValueError naming ``what`` and the path."""
+    """Parse a TOML file; a missing, unreadable, non-UTF-8 file or bad TOML is a ``UserError`` naming ``what`` and the path."""
     try:
-        return tomllib.loads(Path(path).read_text())
+        return tomllib.loads(Path(path).read_text(encoding="utf-8"))
     except OSError as e:
-        raise ValueError(f"{what} {path}: {e.strerror or e}") from None
+        raise UserError(f"{what} {path}: {e.strerror or e}") from None
+    except UnicodeDecodeError as e:  # TOML is UTF-8; the bare message does not say which file
+        raise UserError(f"{what} {path} is not UTF-8 text (byte {e.object[e.start]:#04x} at offset {e.start})") from None
     except tomllib.TOMLDecodeError as e:
-        raise ValueError(f"{what} {path} is not valid TOML: {e}") from None
+        raise UserError(f"{what} {path} is not valid TOML: {e}") from None
 
 
 def field_docs() -> dict[str, str]:

@@ -17,6 +17,7 @@ import numpy as np
 from .batch import META, Batch, pack
 from .body import Body
 from .config import Config
+from .errors import UserError
 
 POCL_PLATFORM = "Portable Computing Language"
 
@@ -29,7 +30,7 @@ TABLEAUS = {
 SCRATCH = {"semi-implicit-euler": (2, 2), "midpoint": (14, 8), "rk4": (14, 8)}
 
 
-class DeviceError(ValueError):
+class DeviceError(UserError):
     """No usable OpenCL device (unknown name, no PoCL, no fp64, ...)."""
 
 

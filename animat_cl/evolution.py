@@ -4,15 +4,21 @@
 ``run_generations``, so a resumed run takes exactly the path an
 uninterrupted one would (the checkpoint holds the ES state and the run RNG).
 The CLI and the sweep call these functions.
+
+Both hold the run file's lock (``filesafe.run_lock``) for the whole run and
+check everything they can before the first file is created or replaced:
+the seed, the output path, the existing file (``writer``).
 """
 
 from __future__ import annotations
 
+import contextlib
 import time
 from pathlib import Path
 
-from . import __version__, es, runfile
+from . import __version__, es, filesafe, runfile
 from .config import Config
+from .errors import RunFileError
 from .evaluator import Evaluator
 from .fitness import assess
 
@@ -38,18 +44,63 @@ def run_generations(path, config: Config, evaluator, until: int, on_generation=N
     return state.generation
 
 
+@contextlib.contextmanager
+def writer(path, new: bool, force: bool = False, seed=None, wait: bool = False):
+    """Check that ``path`` may be written and hold its lock; yields the real path.
+
+    ``new``: for ``evolve`` (``seed`` checked; an existing file is refused
+    unless ``force``); else for ``resume`` (the file must exist).  Every
+    refusal is one ``UserError`` line, raised before any work.  Re-entrant
+    within a thread: the CLI and the sweep take it before building the
+    evaluator, ``evolve``/``resume`` take it again.
+    """
+    def check():
+        real = filesafe.target(path)
+        if new and real.exists() and not force:
+            raise RunFileError(f"{path} exists; choose another --out or pass --force to overwrite it")
+        if not new and not real.exists():
+            raise RunFileError(f"run file {path} does not exist")
+
+    if new:
+        runfile.check_seed(seed)
+    check()
+    with filesafe.run_lock(path, wait=wait) as real:
+        check()  # again under the lock: the file may have changed while this waited for it
+        yield real
+
+
 def evolve(path, config: Config, seed: int, device=None, force: bool = False, on_generation=None,
            evaluator=None) -> int:
-    """A new run of ``config.es.generations`` generations into ``path``."""
-    evaluator = evaluator or Evaluator(config, device=device)
-    runfile.create(path, config, seed, evaluator.device_name, __version__, force=force)
-    return run_generations(path, config, evaluator, config.es.generations, on_generation)
+    """A new run of ``config.es.generations`` generations into ``path``.
+
+    With ``force``, an existing file is replaced only once the new run's
+    generation 0 is on disk (it is made under a temporary name until then),
+    so a failure before that keeps the old run.
+    """
+    with writer(path, new=True, force=force, seed=seed) as real:
+        evaluator = evaluator or Evaluator(config, device=device)
+        if not real.exists():
+            runfile.create(real, config, seed, evaluator.device_name, __version__)
+            return run_generations(real, config, evaluator, config.es.generations, on_generation)
+        staging = filesafe.tmp_name(real, ".new")
+        first = []
+        try:
+            runfile.create(staging, config, seed, evaluator.device_name, __version__)
+            run_generations(staging, config, evaluator, 1, lambda g, row: first.append((g, row)))
+            filesafe.replace(staging, real)
+        finally:
+            staging.unlink(missing_ok=True)
+        if on_generation is not None:
+            on_generation(*first[0])
+        return run_generations(real, config, evaluator, config.es.generations, on_generation)
 
 
 def resume(path, generations: int | None = None, device=None, on_generation=None, evaluator=None) -> int:
     """Continue the run in ``path`` up to ``generations`` in total (default: its config's)."""
     path = Path(path)
-    config, _ = runfile.read_config(path)
-    until = config.es.generations if generations is None else generations
-    evaluator = evaluator or Evaluator(config, device=device)
-    return run_generations(path, config, evaluator, until, on_generation)
+    with writer(path, new=False) as real:
+        config, _ = runfile.read_config(real)
+        runfile.load_state(real)  # the structure check, before the evaluator is built
+        until = config.es.generations if generations is None else generations
+        evaluator = evaluator or Evaluator(config, device=device)
+        return run_generations(real, config, evaluator, until, on_generation)

@@ -25,6 +25,7 @@ from matplotlib.lines import Line2D
 
 from . import runfile
 from .development import develop
+from .errors import UserError
 from .fitness import SWIM_CASES
 from .morphology import build, classify
 
@@ -457,9 +458,9 @@ def plot_runs(paths: list, out_dir=None, generations: list[int] | None = None, d
     """
     paths = [Path(p) for p in ([paths] if isinstance(paths, (str, Path)) else paths)]
     if not paths:
-        raise ValueError("plot_runs: no run file given")
+        raise UserError("plot_runs: no run file given")
     if frames < 1:
-        raise ValueError(f"plot_runs: frames must be positive, got {frames}")
+        raise UserError(f"plot_runs: frames must be positive, got {frames}")
     infos = [runfile.read_info(p) for p in paths]
     first = infos[0]
     if first.generations_done == 0:
@@ -476,7 +477,7 @@ def plot_runs(paths: list, out_dir=None, generations: list[int] | None = None, d
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
-        raise ValueError(f"cannot create the output folder {out}: {e.strerror or e}") from None
+        raise UserError(f"cannot create the output folder {out}: {e.strerror or e}") from None
     written = {"fitness": plot_fitness(infos, out / "fitness.png"),
                "morphology": plot_morphology(inds, cfg, out / "morphology.png"),
                "development": plot_development(best, cfg, out / "development.png")}

@@ -1,30 +1,42 @@
-"""The run file: one HDF5 file per evolution run (layout: docs/run-file.md).
+"""The run file: one HDF5 file per evolution run (layout and guarantees: docs/run-file.md).
 
-Crash safety: every change is made on a copy (``RUN.h5.tmp``), flushed,
-fsync'ed and moved over the run file with ``os.replace``, which is atomic.
-A kill at any instant leaves either the previous generation or the new one
-complete, never a half-written file.  The copy costs a few milliseconds per
-generation for the sizes of a 1000-generation run.
+Crash safety: every change is made on an in-memory image of the file (HDF5's
+core driver), whose bytes are written to a temporary file, fsync'ed and
+moved over the run file with ``os.replace``, which is atomic
+(``filesafe.write_atomic``).  A kill at any instant leaves either the
+previous generation or the new one complete, never a half-written file, and
+a disk error (a full disk) reaches HDF5 never, only a plain ``write``.  The
+copy costs a few milliseconds per generation for a 1000-generation run.
+
+Integrity: every dataset has HDF5's fletcher32 checksum, so a flipped byte is
+a read error (``RunFileError``), not a wrong number, and is gzip-compressed;
+the object headers (attributes) carry HDF5's own checksums.  Files written
+before the checksums read as before.  ``_check_structure`` checks every
+dataset's length against ``generations_done`` before a file is used.
 """
 
 from __future__ import annotations
 
 import json
-import os
-import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
 import h5py
 import numpy as np
 
+from . import filesafe
 from .config import Config
+from .errors import RunFileError, UserError
 from .es import ESState, Population
 from .fitness import CASES
 from .genome import Genome
 
 FORMAT = "animat-cl run"
 FORMAT_VERSION = 1
+# stored as a signed 64-bit HDF5 attribute; numpy's PCG64 takes any seed >= 0
+MAX_SEED = 2**63 - 1
+# every dataset: a checksum (corruption is an error) and compression (shuffle helps gzip on floats)
+FILTERS = {"fletcher32": True, "compression": "gzip", "compression_opts": 4, "shuffle": True}
 
 # Per generation, one row each: (name, dtype, unit/meaning)
 GEN_SCALARS = (
@@ -47,9 +59,7 @@ GEN_ROWS = (
     ("n_cells", "i4", "cells after development of every offspring"),
 )
 
-
-class RunFileError(ValueError):
-    """A run file that is missing, truncated, corrupt or not an animat-cl run."""
+BEST = ("sigma", "seed", "fitness", "distance", "n_cells")
 
 
 @dataclass
@@ -76,9 +86,11 @@ GENOME_ABOUT = {
 
 def _write_genomes(g: h5py.Group, genomes: list) -> None:
     lens = np.array([len(x) for x in genomes], np.int64)
-    g.create_dataset("offsets", data=np.r_[0, np.cumsum(lens)].astype(np.int64))
-    g.create_dataset("kinds", data=np.concatenate([x.kinds for x in genomes]) if genomes else np.zeros(0, np.int8))
-    g.create_dataset("values", data=np.concatenate([x.values for x in genomes]) if genomes else np.zeros((0, 6)))
+    g.create_dataset("offsets", data=np.r_[0, np.cumsum(lens)].astype(np.int64), **FILTERS)
+    g.create_dataset("kinds", data=np.concatenate([x.kinds for x in genomes]) if genomes else np.zeros(0, np.int8),
+                     **FILTERS)
+    g.create_dataset("values", data=np.concatenate([x.values for x in genomes]) if genomes else np.zeros((0, 6)),
+                     **FILTERS)
     g.attrs["about"] = "genomes i: kinds[offsets[i]:offsets[i+1]] (int8 kind codes), values[...] (n, 6) in [0, 1]"
     for name, about in GENOME_ABOUT.items():
         g[name].attrs["about"] = about
@@ -106,7 +118,7 @@ def _write_population(g: h5py.Group, pop: Population) -> None:
             "distance": pop.distance, "case": np.array([CASES.index(c) for c in pop.case], np.uint8),
             "n_cells": pop.n_cells.astype(np.int64)}
     for name, values in data.items():
-        g.create_dataset(name, data=values).attrs["about"] = POP_ABOUT[name]
+        g.create_dataset(name, data=values, **FILTERS).attrs["about"] = POP_ABOUT[name]
 
 
 def _read_population(g: h5py.Group) -> Population:
@@ -117,24 +129,21 @@ def _read_population(g: h5py.Group) -> Population:
 
 # ------------------------------------------------------------ file handling
 
-def _atomic(path: Path, fill, copy_from: Path | None = None) -> None:
-    """Write ``path`` by filling a temporary copy and renaming it over ``path``."""
-    tmp = path.with_name(path.name + ".tmp")
-    try:
-        if copy_from is not None:
-            shutil.copyfile(copy_from, tmp)
-        # persistent free-space tracking: the replaced checkpoint's space is reused,
-        # so the file grows with the history only
-        kw = {} if copy_from is not None else {"fs_strategy": "fsm", "fs_persist": True}
-        with h5py.File(tmp, "a" if copy_from is not None else "w", **kw) as f:
-            fill(f)
-            f.flush()
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+def _atomic(path: Path, fill, copy_from: bool = False) -> None:
+    """Write ``path`` atomically: ``fill`` an in-memory image (of the file, if ``copy_from``), then replace it.
+
+    HDF5 writes to memory only (``backing_store=False``); the bytes reach the
+    disk through ``filesafe.write_atomic``, whose OSError leaves ``path`` as it was.
+    """
+    # persistent free-space tracking: the replaced checkpoint's space is reused,
+    # so the file grows with the history only
+    kw = {} if copy_from else {"fs_strategy": "fsm", "fs_persist": True}
+    with h5py.File(filesafe.real_path(path), "a" if copy_from else "w", driver="core", backing_store=False,
+                   **kw) as f:
+        fill(f)
+        f.flush()
+        image = f.id.get_file_image()
+    filesafe.write_atomic(path, image)
 
 
 def _open(path: Path) -> h5py.File:
@@ -165,9 +174,21 @@ def _one_line(e: Exception) -> str:
 READ_ERRORS = (KeyError, OSError, ValueError, IndexError, TypeError)
 
 
+def check_seed(seed) -> int:
+    """``seed`` as an int if it is a valid run seed (0 to ``MAX_SEED``), else ``UserError``."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= int(seed) <= MAX_SEED:
+        raise UserError(f"seed {seed!r} is out of range: a run seed is an integer from 0 to 2**63 - 1")
+    return int(seed)
+
+
 def create(path, config: Config, seed: int, device: str, version: str, force: bool = False) -> None:
-    """A new run file with no generation yet; refuses to replace a file unless ``force``."""
+    """A new run file with no generation yet; refuses to replace a file unless ``force``.
+
+    A symlink ``path`` is followed: its target is written.
+    """
     path = Path(path)
+    seed = check_seed(seed)
+    filesafe.target(path)
     if path.exists() and not force:
         raise RunFileError(f"{path} exists; choose another --out or pass --force to overwrite it")
 
@@ -184,20 +205,21 @@ def create(path, config: Config, seed: int, device: str, version: str, force: bo
         gen.attrs["about"] = "one row per generation (generation 0 = the random initial offspring)"
         lam = config.es.lam
         for name, dt, about in GEN_SCALARS:
-            gen.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dt, chunks=(256,)).attrs["about"] = about
+            gen.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dt, chunks=(256,), **FILTERS
+                               ).attrs["about"] = about
         for name, dt, about in GEN_ROWS:
-            d = gen.create_dataset(name, shape=(0, lam), maxshape=(None, lam), dtype=dt, chunks=(16, lam))
+            d = gen.create_dataset(name, shape=(0, lam), maxshape=(None, lam), dtype=dt, chunks=(16, lam), **FILTERS)
             d.attrs["about"] = about
         gen["case"].attrs["cases"] = json.dumps(CASES)
         best = f.create_group("best")
         best.attrs["about"] = "the best parent after each generation's selection (row g = generation g)"
-        for name, dt in (("sigma", "f8"), ("seed", "u8"), ("fitness", "f8"), ("distance", "f8"), ("n_cells", "i8")):
-            d = best.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dt, chunks=(256,))
+        for name, dt in zip(BEST, ("f8", "u8", "f8", "f8", "i8")):
+            d = best.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dt, chunks=(256,), **FILTERS)
             d.attrs["about"] = POP_ABOUT[name]
         bg = best.create_group("genomes")
-        bg.create_dataset("offsets", data=np.zeros(1, np.int64), maxshape=(None,), chunks=(256,))
-        bg.create_dataset("kinds", shape=(0,), maxshape=(None,), dtype="i1", chunks=(4096,))
-        bg.create_dataset("values", shape=(0, 6), maxshape=(None, 6), dtype="f8", chunks=(4096, 6))
+        bg.create_dataset("offsets", data=np.zeros(1, np.int64), maxshape=(None,), chunks=(256,), **FILTERS)
+        bg.create_dataset("kinds", shape=(0,), maxshape=(None,), dtype="i1", chunks=(4096,), **FILTERS)
+        bg.create_dataset("values", shape=(0, 6), maxshape=(None, 6), dtype="f8", chunks=(4096, 6), **FILTERS)
         bg.attrs["about"] = "genome g: kinds[offsets[g]:offsets[g+1]], values[offsets[g]:offsets[g+1]]"
         for name, about in GENOME_ABOUT.items():
             bg[name].attrs["about"] = about
@@ -240,7 +262,7 @@ def append_generation(path, offspring: Population, state: ESState, seconds: dict
         _append(gen["case"], [[CASES.index(c) for c in offspring.case]])
         _append(gen["n_cells"], [offspring.n_cells])
         b = f["best"]
-        for name in ("sigma", "seed", "fitness", "distance", "n_cells"):
+        for name in BEST:
             _append(b[name], getattr(best, name))
         g = best.genomes[0]
         bg = b["genomes"]
@@ -256,7 +278,7 @@ def append_generation(path, offspring: Population, state: ESState, seconds: dict
         _write_population(cp.create_group("parents"), state.parents)
         f.attrs["generations_done"] = state.generation
 
-    _atomic(path, fill, copy_from=path)
+    _atomic(path, fill, copy_from=True)
     return {name: np.asarray(stats[name], dtype=dt).item() for name, dt, _ in GEN_SCALARS}
 
 
@@ -268,12 +290,67 @@ def read_config(path) -> tuple[Config, int]:
             raise RunFileError(f"run file {path}: unreadable config ({_one_line(e)})") from None
 
 
+def _check_structure(f: h5py.File, path, config: Config) -> int:
+    """``generations_done``, once every dataset's shape agrees with it and with the config's mu and lambda.
+
+    A file whose datasets were resized, deleted or mixed up is refused here,
+    before any computation, instead of being appended to (the genome offsets
+    would point at the wrong genomes for good) or failing half way.
+    """
+    def damaged(what):
+        return RunFileError(f"run file {path} is damaged: {what}")
+
+    done = int(f.attrs["generations_done"])
+    if done < 0:
+        raise damaged(f"generations_done is {done}")
+    lam, mu = config.es.lam, config.es.mu
+    want = {f"generations/{n}": (done,) for n, _, _ in GEN_SCALARS}
+    want.update({f"generations/{n}": (done, lam) for n, _, _ in GEN_ROWS})
+    want.update({f"best/{n}": (done,) for n in BEST})
+    want["best/genomes/offsets"] = (done + 1,)
+    if done:
+        want.update({f"checkpoint/parents/{n}": (mu,) for n in POP_ABOUT})
+        want["checkpoint/parents/genomes/offsets"] = (mu + 1,)
+    for gname in ("best/genomes",) + (("checkpoint/parents/genomes",) if done else ()):
+        units = f[gname]["kinds"].shape[0] if f"{gname}/kinds" in f else 0
+        want[f"{gname}/kinds"] = (units,)
+        want[f"{gname}/values"] = (units, 6)
+    for name, shape in want.items():
+        if name not in f or not isinstance(f[name], h5py.Dataset):
+            raise damaged(f"dataset {name} is missing")
+        if f[name].shape != shape:
+            raise damaged(f"{name} has shape {f[name].shape}, expected {shape} "
+                          f"({done} generations, mu {mu}, lambda {lam})")
+    for gname in ("best/genomes",) + (("checkpoint/parents/genomes",) if done else ()):
+        off = f[gname]["offsets"][()]
+        if off[0] != 0 or np.any(np.diff(off) < 0) or off[-1] != f[gname]["kinds"].shape[0]:
+            raise damaged(f"{gname}/offsets do not index {gname}/kinds")
+    if done and int(f["checkpoint"].attrs["generation"]) != done:
+        raise damaged(f"the checkpoint is of generation {int(f['checkpoint'].attrs['generation'])}, "
+                      f"not {done}")
+    return done
+
+
+def _checked(f: h5py.File, path) -> tuple[Config, int]:
+    """(config, generations_done) of an open run file, its structure checked (``RunFileError``)."""
+    try:
+        config = Config.from_toml_text(f.attrs["config_toml"])
+    except READ_ERRORS as e:
+        raise RunFileError(f"run file {path}: unreadable config ({_one_line(e)})") from None
+    try:
+        return config, _check_structure(f, path, config)
+    except RunFileError:
+        raise
+    except READ_ERRORS as e:
+        raise RunFileError(f"run file {path} is incomplete or corrupt: {_one_line(e)}") from None
+
+
 def read_info(path) -> RunInfo:
     path = Path(path)
     config, seed = read_config(path)
     with _open(path) as f:
+        done = _checked(f, path)[1]
         try:
-            done = int(f.attrs["generations_done"])
             hist = {name: f["generations"][name][:done] for name, _, _ in GEN_SCALARS}
             return RunInfo(path, config, seed, str(f.attrs["device"]), str(f.attrs["package_version"]), done, hist)
         except READ_ERRORS as e:
@@ -284,8 +361,9 @@ def load_state(path) -> ESState:
     """The checkpoint as an ``ESState`` (``generation`` 0 and no parents for a fresh file)."""
     config, seed = read_config(path)
     with _open(path) as f:
+        done = _checked(f, path)[1]
         try:
-            if int(f.attrs["generations_done"]) == 0:
+            if done == 0:
                 from .es import new_state
                 return new_state(seed)
             cp = f["checkpoint"]
@@ -299,9 +377,10 @@ def load_state(path) -> ESState:
 def read_best(path, generation: int) -> tuple[Genome, int, float, float]:
     """(genome, eval seed, fitness, distance) of the best individual of ``generation``."""
     with _open(path) as f:
-        done = int(f.attrs["generations_done"])
+        done = _checked(f, path)[1]
         if not 0 <= generation < done:
-            raise RunFileError(f"run file {path} has generations 0..{done - 1}; no generation {generation}")
+            what = f"generations 0..{done - 1}" if done else "no generation yet"
+            raise RunFileError(f"run file {path} has {what}; no generation {generation}")
         try:
             b = f["best"]
             off = b["genomes"]["offsets"][generation:generation + 2]

@@ -29,7 +29,9 @@ import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
+from . import filesafe
 from .config import Config, read_toml
+from .errors import UserError
 
 INSTALL_HINT = "pip install 'animat-cl[sweep]'"
 SPEC_KEYS = ("base", "seeds", "grid")
@@ -37,7 +39,11 @@ RETRIES = 3
 SUMMARY = "summary.csv"
 POINTS = "summary-points.csv"
 _NAME_BAD = re.compile(r"[^A-Za-z0-9._=+-]")
-_MAX_SEED = 2**63 - 1
+_MAX_SEED = 2**63 - 1  # runfile.MAX_SEED
+
+
+class SpecError(UserError):
+    """A sweep spec that cannot be run: a bad key, seed, grid value or run name."""
 
 
 class SweepError(RuntimeError):
@@ -103,7 +109,7 @@ def _flatten_grid(grid: dict, where: str) -> list:
         if isinstance(values, dict):  # unquoted es.lam = [...] in TOML, or [grid.es]
             for sub, v in values.items():
                 if isinstance(v, dict):
-                    raise ValueError(f"{where}: grid key {key}.{sub} is nested too deeply; use \"section.key\"")
+                    raise SpecError(f"{where}: grid key {key}.{sub} is nested too deeply; use \"section.key\"")
                 out.append((f"{key}.{sub}", v))
         else:
             out.append((key, values))
@@ -116,7 +122,7 @@ def load_spec(spec, base_dir=None) -> Spec:
     ``base`` (a config TOML path, relative to the spec file, or to ``base_dir``
     / the current folder for a dict; or a table of config sections),
     ``seeds`` (a non-empty list of distinct integers >= 0) and ``grid``
-    (``"section.key" = [values]``, optional).  Raises ``ValueError`` with one
+    (``"section.key" = [values]``, optional).  Raises ``SpecError`` with one
     clear line for anything wrong.
     """
     if isinstance(spec, (str, os.PathLike)):
@@ -127,11 +133,11 @@ def load_spec(spec, base_dir=None) -> Spec:
         data, where = spec, "sweep spec"
         base_dir = Path(base_dir) if base_dir is not None else Path.cwd()
     else:
-        raise ValueError(f"sweep spec must be a TOML file or a dict, got {type(spec).__name__}")
+        raise SpecError(f"sweep spec must be a TOML file or a dict, got {type(spec).__name__}")
 
     unknown = [k for k in data if k not in SPEC_KEYS]
     if unknown:
-        raise ValueError(f"{where}: unknown key {unknown[0]!r} (known: {', '.join(SPEC_KEYS)})")
+        raise SpecError(f"{where}: unknown key {unknown[0]!r} (known: {', '.join(SPEC_KEYS)})")
 
     base = data.get("base")
     if base is None:
@@ -142,49 +148,49 @@ def load_spec(spec, base_dir=None) -> Spec:
             bpath = base_dir / bpath
         try:
             base_cfg = Config.from_toml(bpath)
-        except ValueError as e:
-            raise ValueError(f"{where}: base: {e}") from None
+        except UserError as e:
+            raise SpecError(f"{where}: base: {e}") from None
     elif isinstance(base, dict):
         try:
             base_cfg = Config.from_dict(base)
-        except ValueError as e:
-            raise ValueError(f"{where}: base: {e}") from None
+        except UserError as e:
+            raise SpecError(f"{where}: base: {e}") from None
     else:
-        raise ValueError(f"{where}: base must be a config file name or a table of config sections, "
+        raise SpecError(f"{where}: base must be a config file name or a table of config sections, "
                          f"got {type(base).__name__}")
 
     if "seeds" not in data:
-        raise ValueError(f"{where}: seeds is missing (e.g. seeds = [1, 2, 3, 4])")
+        raise SpecError(f"{where}: seeds is missing (e.g. seeds = [1, 2, 3, 4])")
     seeds = data["seeds"]
     if not isinstance(seeds, list) or not seeds:
-        raise ValueError(f"{where}: seeds must be a non-empty list of integers, got {seeds!r}")
+        raise SpecError(f"{where}: seeds must be a non-empty list of integers, got {seeds!r}")
     for s in seeds:
         if isinstance(s, bool) or not isinstance(s, int):
-            raise ValueError(f"{where}: seeds must be a non-empty list of integers; {s!r} is a {type(s).__name__}")
+            raise SpecError(f"{where}: seeds must be a non-empty list of integers; {s!r} is a {type(s).__name__}")
         if not 0 <= s <= _MAX_SEED:
-            raise ValueError(f"{where}: seed {s} is out of range (0 to 2**63 - 1)")
+            raise SpecError(f"{where}: seed {s} is out of range (0 to 2**63 - 1)")
     dup = sorted({s for s in seeds if seeds.count(s) > 1})
     if dup:
-        raise ValueError(f"{where}: seed {dup[0]} is listed more than once")
+        raise SpecError(f"{where}: seed {dup[0]} is listed more than once")
 
     grid = data.get("grid", {})
     if not isinstance(grid, dict):
-        raise ValueError(f"{where}: grid must be a table of \"section.key\" = [values], got {type(grid).__name__}")
+        raise SpecError(f"{where}: grid must be a table of \"section.key\" = [values], got {type(grid).__name__}")
     fields = _field_names()
     items = []
     for key, values in _flatten_grid(grid, where):
         sec, dot, name = key.partition(".")
         if not dot or "." in name:
-            raise ValueError(f"{where}: grid key {key!r} is not \"section.key\" (e.g. \"es.lam\")")
+            raise SpecError(f"{where}: grid key {key!r} is not \"section.key\" (e.g. \"es.lam\")")
         if sec not in fields:
-            raise ValueError(f"{where}: grid key {key!r}: unknown config section {sec!r} "
+            raise SpecError(f"{where}: grid key {key!r}: unknown config section {sec!r} "
                              f"(known: {', '.join(fields)})")
         if name not in fields[sec]:
-            raise ValueError(f"{where}: grid key {key!r} is not a config field ({sec} has: {', '.join(fields[sec])})")
+            raise SpecError(f"{where}: grid key {key!r} is not a config field ({sec} has: {', '.join(fields[sec])})")
         if any(k == key for k, _ in items):
-            raise ValueError(f"{where}: grid key {key!r} is given twice")
+            raise SpecError(f"{where}: grid key {key!r} is given twice")
         if not isinstance(values, list) or not values:
-            raise ValueError(f"{where}: grid {key} must be a non-empty list of values, got {values!r}")
+            raise SpecError(f"{where}: grid {key} must be a non-empty list of values, got {values!r}")
         items.append((key, tuple(values)))
     return Spec(base_cfg, tuple(seeds), tuple(items), where)
 
@@ -201,7 +207,7 @@ def plan(spec: Spec) -> list[Run]:
     """Every run of the sweep, grid points in order (the last grid key varies fastest), then seeds.
 
     Each point's config is built (``Config.from_dict`` checks every value)
-    before anything runs; a bad value or combination raises ``ValueError``
+    before anything runs; a bad value or combination raises ``SpecError``
     naming the point.
     """
     import itertools
@@ -213,15 +219,19 @@ def plan(spec: Spec) -> list[Run]:
         label = ", ".join(f"{k}={v!r}" for k, v in pairs)
         try:
             cfg = spec.base.replace(**_overrides(pairs)) if pairs else spec.base
-        except ValueError as e:
-            raise ValueError(f"{spec.source}: grid point {label}: {e}") from None
+        except UserError as e:
+            raise SpecError(f"{spec.source}: grid point {label}: {e}") from None
         # the values as the config holds them (an int given for a float field is a float)
         values = tuple((k, getattr(getattr(cfg, k.split(".")[0]), k.split(".")[1])) for k in keys)
         stem = "_".join(f"{k}={_fmt_value(v)}" for k, v in values)
         for seed in spec.seeds:
             name = _NAME_BAD.sub("-", f"{stem}_seed{seed}" if stem else f"seed{seed}")
+            size = len(f"{name}.h5".encode())
+            if size > filesafe.MAX_NAME_BYTES:  # else every worker fails on it, after the spec was accepted
+                raise SpecError(f"{spec.source}: grid point {label}: its run file name is {size} bytes, at most "
+                                f"{filesafe.MAX_NAME_BYTES}; put grid keys with a single value into base instead")
             if name in names:
-                raise ValueError(f"{spec.source}: grid points {names[name]} and {label} give the same run "
+                raise SpecError(f"{spec.source}: grid points {names[name]} and {label} give the same run "
                                  f"name {name!r} (duplicate values?)")
             names[name] = label
             runs.append(Run(name, values, int(seed), cfg))
@@ -243,7 +253,7 @@ def config_diff(a: Config, b: Config) -> list[str]:
 
 
 def check_existing(path, run: Run) -> int:
-    """Generations done in the existing run file ``path`` of ``run``; ``ValueError`` if it is another run.
+    """Generations done in the existing run file ``path`` of ``run``; ``UserError`` if it is another run.
 
     The file must hold the run's seed and config; only ``es.generations`` may
     differ (the ES does not depend on it: a run can be extended by asking for
@@ -255,41 +265,9 @@ def check_existing(path, run: Run) -> int:
     if seed != run.seed or _without_generations(stored) != _without_generations(run.config):
         what = [f"seed: {seed} vs {run.seed}"] if seed != run.seed else []
         what += [d for d in config_diff(stored, run.config) if not d.startswith("es.generations:")]
-        raise ValueError(f"{path} holds another run than the sweep's {run.name} (file vs spec: {'; '.join(what)}); "
+        raise UserError(f"{path} holds another run than the sweep's {run.name} (file vs spec: {'; '.join(what)}); "
                          "move it away or choose another output folder")
     return runfile.read_info(path).generations_done
-
-
-class _RunLock:
-    """An exclusive ``flock`` on ``DIR/.locks/NAME.lock`` while a task works on a run.
-
-    Dask may run a task twice at once (a worker it lost touch with keeps
-    running; a sweep restarted while the old one's tasks still run on a shared
-    cluster): the second waits, then finds the run done or further on.
-    Filesystems without ``flock`` run unlocked.
-    """
-
-    def __init__(self, path: Path):
-        self.lock_path = path.parent / ".locks" / (path.name + ".lock")
-        self.fd = None
-
-    def __enter__(self):
-        try:
-            import fcntl
-
-            self.lock_path.parent.mkdir(exist_ok=True)
-            self.fd = os.open(self.lock_path, os.O_RDWR | os.O_CREAT, 0o644)
-            fcntl.flock(self.fd, fcntl.LOCK_EX)
-        except (ImportError, OSError):
-            if self.fd is not None:
-                os.close(self.fd)
-            self.fd = None
-        return self
-
-    def __exit__(self, *exc):
-        if self.fd is not None:
-            os.close(self.fd)  # releases the lock
-            self.fd = None
 
 
 def _emit(topic, msg: dict) -> None:
@@ -309,16 +287,21 @@ def run_task(path: str, run: Run, device=None, topic=None) -> dict:
     """Bring one run to ``run.config.es.generations`` generations; the body of a sweep task.
 
     Idempotent: no file, ``evolve`` it; a file, check it is this run and
-    ``resume`` it (nothing to do when it is complete).  A stale
-    ``RUN.h5.tmp`` from a killed worker is overwritten.  The Evaluator (the
-    OpenCL context) is made by evolve/resume, here in the worker.
+    ``resume`` it (nothing to do when it is complete).  The run's lock
+    (``filesafe.run_lock``, the one ``evolve``/``resume`` take) is held
+    throughout; a second task of the same run waits for it (Dask may run a
+    task twice at once: a worker it lost touch with keeps running; a sweep
+    restarted while the old one's tasks still run on a shared cluster), then
+    finds the run done or further on.  Temporary files from a killed worker
+    are removed when the lock is taken.  The Evaluator (the OpenCL context)
+    is made by evolve/resume, here in the worker.
     """
     from .evolution import evolve, resume
 
     path = Path(path)
     target = run.config.es.generations
     t0 = time.perf_counter()
-    with _RunLock(path):
+    with filesafe.run_lock(path, wait=True):
         start = check_existing(path, run) if path.exists() else None
         _emit(topic, {"event": "start", "run": run.name, "generations_done": start or 0, "target": target})
 
@@ -410,11 +393,11 @@ def format_table(rows: list[dict]) -> str:
 # --------------------------------------------------------------- the sweep
 
 def import_distributed():
-    """``dask.distributed``, or a ``ValueError`` saying how to install it."""
+    """``dask.distributed``, or a ``UserError`` saying how to install it."""
     try:
         import distributed
     except ImportError as e:
-        raise ValueError(f"animat-cl sweep needs dask.distributed ({e}); install it with: {INSTALL_HINT}") from None
+        raise UserError(f"animat-cl sweep needs dask.distributed ({e}); install it with: {INSTALL_HINT}") from None
     return distributed
 
 
@@ -438,7 +421,7 @@ def _connect(distributed, scheduler: str):
             return distributed.Client(scheduler_file=scheduler)
         return distributed.Client(scheduler)
     except (OSError, TimeoutError, ValueError) as e:
-        raise ValueError(f"cannot reach the Dask scheduler {scheduler}: {' '.join(str(e).split())}") from None
+        raise UserError(f"cannot reach the Dask scheduler {scheduler}: {' '.join(str(e).split())}") from None
 
 
 def run_sweep(spec, out_dir=None, scheduler=None, workers=None, client=None, on_progress=None, device=None,
@@ -461,15 +444,15 @@ def run_sweep(spec, out_dir=None, scheduler=None, workers=None, client=None, on_
     runs = plan(spec_obj)
     if out_dir is None:
         if not isinstance(spec, (str, os.PathLike)):
-            raise ValueError("run_sweep: out_dir is needed for a spec given as a dict")
+            raise UserError("run_sweep: out_dir is needed for a spec given as a dict")
         out_dir = Path(spec).parent / Path(spec).stem
     out_dir = Path(out_dir).resolve()
     if out_dir.exists() and not out_dir.is_dir():
-        raise ValueError(f"sweep output {out_dir} exists and is not a folder")
+        raise UserError(f"sweep output {out_dir} exists and is not a folder")
     if scheduler is not None and workers is not None:
-        raise ValueError("--workers is for the local cluster; a cluster at --scheduler has its own workers")
+        raise UserError("--workers is for the local cluster; a cluster at --scheduler has its own workers")
     if workers is not None and workers < 1:
-        raise ValueError(f"--workers must be at least 1, got {workers}")
+        raise UserError(f"--workers must be at least 1, got {workers}")
 
     # every existing file is checked before anything runs: another run's file stops the sweep
     todo, finished = [], []
@@ -477,6 +460,11 @@ def run_sweep(spec, out_dir=None, scheduler=None, workers=None, client=None, on_
         path = out_dir / run.filename
         done = check_existing(path, run) if path.exists() else 0
         (finished if done >= run.config.es.generations else todo).append((run, done))
+    if todo:  # a read-only folder or run file fails here, not 4 times on the workers
+        filesafe.check_folder(out_dir, "sweep output folder")
+        for run, _ in todo:
+            if (out_dir / run.filename).exists():
+                filesafe.target(out_dir / run.filename)
 
     notify = on_progress or (lambda event: None)
     events: queue.Queue = queue.Queue()

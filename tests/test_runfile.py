@@ -16,7 +16,7 @@ import h5py
 import numpy as np
 import pytest
 
-from animat_cl import Config, __version__, runfile
+from animat_cl import Config, __version__, filesafe, runfile
 from animat_cl import es as es_mod
 from animat_cl.evolution import evolve, resume, run_generations
 from animat_cl.fitness import CASES, SWIM_CASES, assess
@@ -348,7 +348,7 @@ def test_failure_while_filling_leaves_the_run_file_unchanged(two_generations, mo
     _check_then_finish(path, cfg, ev, before)
 
 
-@pytest.mark.parametrize("where", ["os.replace", "os.fsync", "h5py.File.flush"])
+@pytest.mark.parametrize("where", ["os.replace", "os.fsync", "os.write", "h5py.File.flush"])
 def test_failure_before_the_rename_leaves_the_run_file_unchanged(two_generations, monkeypatch, where):
     path, cfg, ev = two_generations
     before = sha(path)
@@ -356,10 +356,8 @@ def test_failure_before_the_rename_leaves_the_run_file_unchanged(two_generations
     def boom(*args, **kwargs):
         raise OSError(28, "No space left on device (simulated)")
 
-    if where == "os.replace":
-        monkeypatch.setattr(runfile.os, "replace", boom)
-    elif where == "os.fsync":
-        monkeypatch.setattr(runfile.os, "fsync", boom)
+    if where.startswith("os."):
+        monkeypatch.setattr(filesafe.os, where[3:], boom)
     else:
         monkeypatch.setattr(h5py.File, "flush", boom)
     with pytest.raises(OSError, match="simulated"):
