@@ -80,27 +80,27 @@ def evolve(path, config: Config, seed: int, device=None, force: bool = False, on
     with writer(path, new=True, force=force, seed=seed) as real:
         evaluator = evaluator or Evaluator(config, device=device)
         if not real.exists():
-            runfile.create(real, config, seed, evaluator.device_name, __version__)
-            return run_generations(real, config, evaluator, config.es.generations, on_generation)
+            runfile.create(path, config, seed, evaluator.device_name, __version__)
+            return run_generations(path, config, evaluator, config.es.generations, on_generation)
         staging = filesafe.tmp_name(real, ".new")
         first = []
         try:
             runfile.create(staging, config, seed, evaluator.device_name, __version__)
             run_generations(staging, config, evaluator, 1, lambda g, row: first.append((g, row)))
-            filesafe.replace(staging, real)
+            filesafe.replace(staging, path)
         finally:
             staging.unlink(missing_ok=True)
         if on_generation is not None:
             on_generation(*first[0])
-        return run_generations(real, config, evaluator, config.es.generations, on_generation)
+        return run_generations(path, config, evaluator, config.es.generations, on_generation)
 
 
 def resume(path, generations: int | None = None, device=None, on_generation=None, evaluator=None) -> int:
     """Continue the run in ``path`` up to ``generations`` in total (default: its config's)."""
     path = Path(path)
-    with writer(path, new=False) as real:
-        config, _ = runfile.read_config(real)
-        runfile.load_state(real)  # the structure check, before the evaluator is built
+    with writer(path, new=False):
+        config, _ = runfile.read_config(path)
+        runfile.load_state(path)  # the structure check, before the evaluator is built
         until = config.es.generations if generations is None else generations
         evaluator = evaluator or Evaluator(config, device=device)
-        return run_generations(real, config, evaluator, until, on_generation)
+        return run_generations(path, config, evaluator, until, on_generation)

@@ -28,9 +28,10 @@ from pathlib import Path
 
 from .errors import RunFileError
 
-# NAME_MAX of common filesystems is 255 bytes; the temporary and lock files
-# beside a run file add up to 24 bytes to its name (".<pid>-<8 hex>.tmp")
-MAX_NAME_BYTES = 255 - 24
+# NAME_MAX of common filesystems is 255 bytes; the files beside a run file add
+# up to 50 bytes to its name (the --force staging file "NAME.<pid>-<8 hex>.new.tmp"
+# and the temporary copy of that, ".<pid>-<8 hex>.tmp" more)
+MAX_NAME_BYTES = 200
 LOCKS = ".locks"
 # flock is not supported here: run unlocked (as before there was a lock)
 _NO_FLOCK = {errno.ENOLCK, errno.EOPNOTSUPP, errno.ENOTSUP, errno.EINVAL, errno.ENOSYS}
@@ -220,7 +221,7 @@ def write_atomic(path, data: bytes) -> None:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         if e.filename is None:  # write() and fsync() do not say which file
-            raise OSError(e.errno, f"{e.strerror or e}; run file {path} is unchanged", str(path)) from None
+            raise OSError(e.errno, f"{e.strerror or e} (the file is unchanged)", str(path)) from None
         raise
     except BaseException:
         with contextlib.suppress(OSError):
