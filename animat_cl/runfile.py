@@ -10,8 +10,9 @@ copy costs a few milliseconds per generation for a 1000-generation run.
 
 Integrity: every dataset has HDF5's fletcher32 checksum, so a flipped byte is
 a read error (``RunFileError``), not a wrong number, and is gzip-compressed;
-the object headers (attributes) carry HDF5's own checksums.  Files written
-before the checksums read as before.  ``_check_structure`` checks every
+the object headers, with the numeric attributes in them, carry HDF5's own
+checksums (string attributes live in HDF5's global heap, which has none).
+Files written before the checksums read as before.  ``_check_structure`` checks every
 dataset's length against ``generations_done`` before a file is used.
 """
 
@@ -138,8 +139,10 @@ def _atomic(path: Path, fill, copy_from: bool = False) -> None:
     # persistent free-space tracking: the replaced checkpoint's space is reused,
     # so the file grows with the history only
     kw = {} if copy_from else {"fs_strategy": "fsm", "fs_persist": True}
+    # HDF5 1.8 object headers (v2) carry a checksum: a flipped byte in one (and in a
+    # numeric attribute, which is stored in it) is an error on reading
     with h5py.File(filesafe.real_path(path), "a" if copy_from else "w", driver="core", backing_store=False,
-                   **kw) as f:
+                   libver=("v108", "latest"), **kw) as f:
         fill(f)
         f.flush()
         image = f.id.get_file_image()

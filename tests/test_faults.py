@@ -500,3 +500,15 @@ def test_info_json_of_a_run_without_generations(tmp_path, capsys):
     runfile.create(path, tiny_config(), 1, "dev", __version__)
     assert main(["info", str(path), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["generations_done"] == 0
+
+
+def test_a_flipped_byte_in_a_numeric_attribute_is_an_error(tmp_path):
+    path, seed = tmp_path / "run.h5", 0x0123_4567_89AB_CDEF  # a byte pattern found once in the file
+    runfile.create(path, tiny_config(), seed, "dev", __version__)
+    data = bytearray(path.read_bytes())
+    at = data.find(np.int64(seed).tobytes())
+    assert at > 0 and data.find(np.int64(seed).tobytes(), at + 1) < 0
+    data[at] ^= 0x01  # would read as another seed without the object header's checksum
+    path.write_bytes(bytes(data))
+    with pytest.raises(RunFileError, match=str(path)):
+        runfile.read_config(path)
