@@ -6,6 +6,7 @@ An open implementation of "An animat's cell doctrine" (ECAL 2011).
 from .body import Body
 from .config import Config
 from .development import Embryo, develop
+from .errors import UserError
 from .evaluator import DeviceError, Evaluator, SwimResult, Trajectory
 from .fitness import Assessment, assess
 from .genome import DIE, DIV, NEURON, OTHER, RU, TF, Genome
@@ -14,5 +15,5 @@ from .morphology import build_body
 __version__ = "0.1.0"
 
 __all__ = ["Assessment", "Body", "Config", "DeviceError", "Embryo", "Evaluator", "Genome", "SwimResult",
-           "Trajectory", "assess", "build_body", "develop", "RU", "TF", "DIV", "DIE", "NEURON", "OTHER",
-           "__version__"]
+           "Trajectory", "UserError", "assess", "build_body", "develop", "RU", "TF", "DIV", "DIE", "NEURON",
+           "OTHER", "__version__"]

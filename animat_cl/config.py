@@ -312,13 +312,15 @@ class Config:
 
 
 def read_toml(path: Path, what: str) -> dict:
-    """Parse a TOML file; a missing, unreadable, non-UTF-8 file or bad TOML is a ``UserError`` naming ``what`` and the path."""
+    """Parse a TOML file; a missing, unreadable or non-UTF-8 file or bad TOML is a ``UserError``
+    naming ``what`` and the path."""
     try:
         return tomllib.loads(Path(path).read_text(encoding="utf-8"))
     except OSError as e:
         raise UserError(f"{what} {path}: {e.strerror or e}") from None
     except UnicodeDecodeError as e:  # TOML is UTF-8; the bare message does not say which file
-        raise UserError(f"{what} {path} is not UTF-8 text (byte {e.object[e.start]:#04x} at offset {e.start})") from None
+        raise UserError(f"{what} {path} is not UTF-8 text (byte {e.object[e.start]:#04x} "
+                        f"at offset {e.start})") from None
     except tomllib.TOMLDecodeError as e:
         raise UserError(f"{what} {path} is not valid TOML: {e}") from None
 

@@ -103,6 +103,8 @@ def test_read_only_run_file_is_refused_before_any_work(run_copy, capsys, no_comp
     assert sha(run_copy) == before and stat.S_IMODE(run_copy.stat().st_mode) == 0o444
     with pytest.raises(RunFileError, match="read-only"):  # the API refuses it too
         evolution.resume(run_copy, 3)
+    assert main(["info", str(run_copy)]) == 0  # reading it is fine
+    capsys.readouterr()
 
 
 @needs_device
