@@ -16,11 +16,38 @@ import contextlib
 import time
 from pathlib import Path
 
-from . import __version__, es, filesafe, runfile
+import numpy as np
+
+from . import __version__, es, filesafe, replay, runfile
 from .config import Config
 from .errors import RunFileError
 from .evaluator import Evaluator
 from .fitness import assess
+
+
+def next_generation(state: es.ESState, config: Config, evaluator) -> tuple[es.ESState, es.Population, dict]:
+    """One generation: ask, evaluate (offspring and, with ``es.reevaluate``, the parents), tell.
+
+    Returns ``(state after selection, evaluated offspring, seconds)``; seconds
+    has the keys develop, build, swim and total.  Offspring and re-evaluated
+    parents are swum in one launch.
+    """
+    t0 = time.perf_counter()
+    offspring = es.ask(state, config)
+    again = es.reevaluation(state, config)
+    genomes, seeds = offspring.genomes, offspring.seed
+    if again is not None:
+        genomes, seeds = genomes + again.genomes, np.concatenate([seeds, again.seed])
+    a = assess(genomes, seeds, config, evaluator)
+    results = [np.asarray(x) for x in (a.fitness, a.distance, a.case, a.n_cells)]
+    lam = len(offspring)
+    offspring = offspring.evaluated(*(x[:lam] for x in results))
+    if again is not None:
+        again = again.evaluated(*(x[lam:] for x in results))
+    state = es.tell(state, offspring, config, parents=again)
+    seconds = {"develop": a.seconds_develop, "build": a.seconds_build, "swim": a.seconds_swim,
+               "total": time.perf_counter() - t0}
+    return state, offspring, seconds
 
 
 def run_generations(path, config: Config, evaluator, until: int, on_generation=None) -> int:
@@ -30,17 +57,17 @@ def run_generations(path, config: Config, evaluator, until: int, on_generation=N
     safely on disk (``row``: the values just written, named as runfile.GEN_SCALARS).
     """
     state = runfile.load_state(path)
+    ran = False
     while state.generation < until:
-        t0 = time.perf_counter()
-        offspring = es.ask(state, config)
-        a = assess(offspring.genomes, offspring.seed, config, evaluator)
-        offspring.fitness, offspring.distance, offspring.case, offspring.n_cells = a.fitness, a.distance, a.case, a.n_cells
-        state = es.tell(state, offspring, config)
-        seconds = {"develop": a.seconds_develop, "build": a.seconds_build, "swim": a.seconds_swim,
-                   "total": time.perf_counter() - t0}
+        state, offspring, seconds = next_generation(state, config, evaluator)
         row = runfile.append_generation(path, offspring, state, seconds)
+        ran = True
         if on_generation is not None:
             on_generation(state.generation - 1, row)
+    info = runfile.read_info(path) if state.generation else None
+    if info is not None and (ran or info.robust is None or info.robust["generation"] != state.generation - 1):
+        # the run's last generation: store the final best's many-seed figure, the number to quote
+        runfile.write_robust(path, replay.robust(path, state.generation - 1, replay.ROBUST_SEEDS, evaluator))
     return state.generation
 
 
@@ -83,15 +110,15 @@ def evolve(path, config: Config, seed: int, device=None, force: bool = False, on
             runfile.create(path, config, seed, evaluator.device_name, __version__)
             return run_generations(path, config, evaluator, config.es.generations, on_generation)
         staging = filesafe.tmp_name(real, ".new")
-        first = []
         try:
             runfile.create(staging, config, seed, evaluator.device_name, __version__)
-            run_generations(staging, config, evaluator, 1, lambda g, row: first.append((g, row)))
+            state, offspring, seconds = next_generation(runfile.load_state(staging), config, evaluator)
+            row = runfile.append_generation(staging, offspring, state, seconds)
             filesafe.replace(staging, path)
         finally:
             staging.unlink(missing_ok=True)
         if on_generation is not None:
-            on_generation(*first[0])
+            on_generation(0, row)
         return run_generations(path, config, evaluator, config.es.generations, on_generation)
 
 
