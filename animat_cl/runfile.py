@@ -12,8 +12,8 @@ Integrity: every dataset has HDF5's fletcher32 checksum, so a flipped byte is
 a read error (``RunFileError``), not a wrong number, and is gzip-compressed;
 the object headers, with the numeric attributes in them, carry HDF5's own
 checksums (string attributes live in HDF5's global heap, which has none).
-Files written before the checksums read as before.  ``_check_structure`` checks every
-dataset's length against ``generations_done`` before a file is used.
+Files written before the checksums read as before.  ``runcheck`` checks
+every dataset's length against ``generations_done`` before a file is used.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from . import filesafe
+from . import filesafe, runcheck
 from .config import Config
 from .errors import RunFileError, UserError
 from .es import ESState, Population
@@ -332,47 +332,6 @@ def read_config(path) -> tuple[Config, int]:
             raise RunFileError(f"run file {path}: unreadable config ({_one_line(e)})") from None
 
 
-def _check_structure(f: h5py.File, path, config: Config) -> int:
-    """``generations_done``, once every dataset's shape agrees with it and with the config's mu and lambda.
-
-    A file whose datasets were resized, deleted or mixed up is refused here,
-    before any computation, instead of being appended to (the genome offsets
-    would point at the wrong genomes for good) or failing half way.
-    """
-    def damaged(what):
-        return RunFileError(f"run file {path} is damaged: {what}")
-
-    done = int(f.attrs["generations_done"])
-    if done < 0:
-        raise damaged(f"generations_done is {done}")
-    lam, mu = config.es.lam, config.es.mu
-    want = {f"generations/{n}": (done,) for n, _, _ in GEN_SCALARS}
-    want.update({f"generations/{n}": (done, lam) for n, _, _ in GEN_ROWS})
-    want.update({f"best/{n}": (done,) for n in BEST})
-    want["best/genomes/offsets"] = (done + 1,)
-    if done:
-        want.update({f"checkpoint/parents/{n}": (mu,) for n in POP_ABOUT})
-        want["checkpoint/parents/genomes/offsets"] = (mu + 1,)
-    for gname in ("best/genomes",) + (("checkpoint/parents/genomes",) if done else ()):
-        units = f[gname]["kinds"].shape[0] if f"{gname}/kinds" in f else 0
-        want[f"{gname}/kinds"] = (units,)
-        want[f"{gname}/values"] = (units, 6)
-    for name, shape in want.items():
-        if name not in f or not isinstance(f[name], h5py.Dataset):
-            raise damaged(f"dataset {name} is missing")
-        if f[name].shape != shape:
-            raise damaged(f"{name} has shape {f[name].shape}, expected {shape} "
-                          f"({done} generations, mu {mu}, lambda {lam})")
-    for gname in ("best/genomes",) + (("checkpoint/parents/genomes",) if done else ()):
-        off = f[gname]["offsets"][()]
-        if off[0] != 0 or np.any(np.diff(off) < 0) or off[-1] != f[gname]["kinds"].shape[0]:
-            raise damaged(f"{gname}/offsets do not index {gname}/kinds")
-    if done and int(f["checkpoint"].attrs["generation"]) != done:
-        raise damaged(f"the checkpoint is of generation {int(f['checkpoint'].attrs['generation'])}, "
-                      f"not {done}")
-    return done
-
-
 def _checked(f: h5py.File, path) -> tuple[Config, int]:
     """(config, generations_done) of an open run file, its structure checked (``RunFileError``)."""
     try:
@@ -380,7 +339,7 @@ def _checked(f: h5py.File, path) -> tuple[Config, int]:
     except READ_ERRORS as e:
         raise RunFileError(f"run file {path}: unreadable config ({_one_line(e)})") from None
     try:
-        return config, _check_structure(f, path, config)
+        return config, runcheck.check_structure(f, path, config)
     except RunFileError:
         raise
     except READ_ERRORS as e:

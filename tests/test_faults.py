@@ -138,21 +138,26 @@ def test_read_only_folder_is_refused_with_one_line(run_copy, tmp_path, capsys, c
     (["--seed", str(2**64)], "seed 18446744073709551616"),
     (["--mu", str(10**9), "--lambda", str(10**9)], "es.mu"),
     (["--lambda", str(10**9)], "es.lam"),
-    (["--config", "DT"], "swim.t_sim / swim.dt"),
+    (["--config", "[swim]\ndt = 1e-7\nt_sim = 500.0\n"], "swim.t_sim / swim.dt"),
+    (["--config", "[genome]\n" + "".join(f"weight_{k} = 0.0\n" for k in ("tf", "div", "die", "neuron", "other"))],
+     "genome.weight_"),
 ])
 def test_bad_values_are_refused_before_the_file_is_touched(tmp_path, capsys, extra, needle):
-    (tmp_path / "dt.toml").write_text("[swim]\ndt = 1e-7\nt_sim = 500.0\n")
-    extra = [str(tmp_path / "dt.toml") if x == "DT" else x for x in extra]
+    if extra[0] == "--config":  # the second item is the file's text
+        (tmp_path / "c.toml").write_text(extra[1])
+        extra = ["--config", str(tmp_path / "c.toml")]
+    else:
+        (tmp_path / "c.toml").write_text("")
     out = tmp_path / "run.h5"
     assert main(["evolve", "--out", str(out), "--quiet", *extra]) == 2
     one_error_line(capsys, needle)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["dt.toml"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.toml"]
     # with --force over a good run: the run stays as it was
     out.write_bytes(b"a good run")
     assert main(["evolve", "--out", str(out), "--quiet", "--force", *extra]) == 2
     one_error_line(capsys, needle)
     assert out.read_bytes() == b"a good run"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["dt.toml", "run.h5"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.toml", "run.h5"]
 
 
 def test_api_checks_the_seed_and_the_step_count():

@@ -198,10 +198,12 @@ def test_random_weights_are_normalised_and_zero_weight_never_drawn():
 
 
 def test_random_all_zero_weights_rejected():
-    cfg = Config.from_dict({"genome": {"weight_tf": 0.0, "weight_div": 0.0, "weight_die": 0.0,
-                                       "weight_neuron": 0.0, "weight_other": 0.0}})
-    with pytest.raises(ValueError, match="weight"):
-        Genome.random(np.random.default_rng(0), cfg)
+    # by the config itself, before a run file exists (issue 12), not first by Genome.random in generation 0
+    with pytest.raises(ValueError, match="genome.weight_"):
+        Config.from_dict({"genome": {"weight_tf": 0.0, "weight_div": 0.0, "weight_die": 0.0,
+                                     "weight_neuron": 0.0, "weight_other": 0.0}})
+    Config.from_dict({"genome": {"weight_tf": 0.0, "weight_div": 0.0, "weight_die": 0.0, "weight_neuron": 0.0,
+                                 "weight_other": 1e-9}})  # one positive weight is enough
 
 
 def test_random_values_uniform():
