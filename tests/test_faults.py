@@ -250,6 +250,15 @@ def test_a_real_write_error_in_a_subprocess_is_one_line(run_copy):
     assert runfile.load_state(run_copy).generation == done
 
 
+def test_an_os_error_without_a_file_name_names_the_command_s_file(run_copy, capsys, monkeypatch):
+    def eio(path):
+        raise OSError(errno.EIO, os.strerror(errno.EIO))
+
+    monkeypatch.setattr(runfile, "read_info", eio)
+    assert main(["info", str(run_copy)]) == 2
+    one_error_line(capsys, run_copy, os.strerror(errno.EIO))
+
+
 def test_a_bug_keeps_its_traceback(run_copy, monkeypatch):
     def bug(path):
         raise ValueError("a bug, not a user error")
