@@ -42,6 +42,7 @@ LEGACY = {
     "body.spring_local": 0.0,          # no local spring rule (issue "Physical bodies")
     "body.stroke": "relative",         # stroke proportional to the rest length
     "es.reevaluate": False,            # elitists keep their first draw (issue "Trustworthy fitness")
+    "fitness.guard": False,            # no convergence guard (issue "Trustworthy fitness")
 }
 
 
@@ -231,6 +232,11 @@ class FitnessConfig(_Section):
     no_motion: float = _f(0.0, "fitness of a body with no CPG or only CPGs")
     diverged: float = _f(1000.0, "fitness of a swim that turned non-finite (worse than every case)")
     unconnected_factor: float = _f(0.5, "-D is multiplied by this when the CPG network is not connected", lo=0.0)
+    guard: bool = _f(True, "swim the candidates for parenthood again at dt / guard_refine and rank an unconverged one "
+                     "by its lower distance (guard.py, docs/model.md); false: old runs")
+    guard_refine: int = _f(2, "the guard's step is swim.dt divided by this", lo=2, hi=64)
+    guard_tolerance: float = _f(0.02, "a candidate is unconverged when its distance's estimated relative error at "
+                                "swim.dt exceeds this", lo=0.0, lo_open=True)
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,7 @@ from .config import Config
 from .errors import RunFileError
 from .evaluator import Evaluator
 from .fitness import assess
+from .guard import guard
 
 
 def next_generation(state: es.ESState, config: Config, evaluator, workers: int = 1
@@ -39,7 +40,9 @@ def next_generation(state: es.ESState, config: Config, evaluator, workers: int =
     genomes, seeds = offspring.genomes, offspring.seed
     if again is not None:
         genomes, seeds = genomes + again.genomes, np.concatenate([seeds, again.seed])
-    a = assess(genomes, seeds, config, evaluator, workers=workers)
+    a = assess(genomes, seeds, config, evaluator, workers=workers, keep_bodies=config.fitness.guard)
+    if config.fitness.guard:
+        a, _ = guard(a, len(offspring), config, evaluator)
     results = [np.asarray(x) for x in (a.fitness, a.distance, a.case, a.n_cells)]
     lam = len(offspring)
     offspring = offspring.evaluated(*(x[:lam] for x in results))

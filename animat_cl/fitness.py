@@ -35,7 +35,9 @@ SWIM_CASES = ("swim", "swim_cpg_unconnected")
 class Assessment:
     """Per genome (n,): fitness float64 (minimised), distance float64 (NaN if
     not swum or diverged), n_cells int64, case (str, one of ``CASES``); and the
-    wall time in seconds spent developing, building and swimming."""
+    wall time in seconds spent developing, building and swimming; ``bodies``
+    (n,) the built bodies (None where none was built), kept for the
+    convergence guard (guard.py)."""
 
     fitness: np.ndarray
     distance: np.ndarray
@@ -44,6 +46,7 @@ class Assessment:
     seconds_develop: float
     seconds_build: float
     seconds_swim: float
+    bodies: list | None = None
 
     def case_shares(self) -> dict:
         return {c: float(np.mean(self.case == c)) if len(self.case) else 0.0 for c in CASES}
@@ -90,7 +93,8 @@ def grow(genomes: list[Genome], seeds, config: Config) -> tuple[list, list, list
     return bodies, cases, n_cells, t_dev, t_build
 
 
-def assess(genomes: list[Genome], seeds, config: Config, evaluator, workers: int = 1) -> Assessment:
+def assess(genomes: list[Genome], seeds, config: Config, evaluator, workers: int = 1,
+           keep_bodies: bool = False) -> Assessment:
     """Fitness of every genome; ``seeds[i]`` is genome i's eval seed (body building).
 
     ``workers`` > 1 develops and builds the genomes in that many processes
@@ -121,4 +125,5 @@ def assess(genomes: list[Genome], seeds, config: Config, evaluator, workers: int
                 distance[i] = d
     t3 = time.perf_counter()
     fitness = np.array([case_fitness(c, nc, d, config) for c, nc, d in zip(cases, n_cells, distance)])
-    return Assessment(fitness, distance, n_cells, np.array(cases, dtype=object), t_dev, t_build, t3 - t2)
+    return Assessment(fitness, distance, n_cells, np.array(cases, dtype=object), t_dev, t_build, t3 - t2,
+                      bodies if keep_bodies else None)

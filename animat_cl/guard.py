@@ -1,0 +1,83 @@
+"""The convergence guard: candidates for parenthood are swum again at a finer step.
+
+Evolved bodies are not all converged at the default step (RK4, dt = 0.08):
+in a 100-generation run 20 of 45 parents at generation 30 changed by more
+than 2 % when dt was quartered, and some swims are chaotic (a 1e-9 change
+of the start positions moves the distance by 30 %), so no fixed step
+converges them (docs/model.md).  Evolution would select such bodies for
+their lucky values.  The guard (``fitness.guard``) swims every candidate
+for parenthood again at dt / ``fitness.guard_refine``; where the two
+disagree by more than ``fitness.guard_tolerance`` (the coarse value's error
+estimated by Richardson extrapolation), the body is ranked by the lower of
+its two distances.  Candidates are the ``es.elitists`` best of the pool and
+the ``es.mu`` best offspring, rechecked until the candidates no longer change.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .config import Config
+from .es import rank
+from .fitness import SWIM_CASES, Assessment, case_fitness
+
+ORDER = {"semi-implicit-euler": 1, "midpoint": 2, "rk4": 4}  # global order of each integrator
+MAX_ROUNDS = 8  # candidate rounds; each round only swims candidates not yet checked
+
+
+def fine_evaluator(evaluator):
+    """The evaluator at dt / guard_refine on the same device, built once per evaluator."""
+    fine = getattr(evaluator, "_guard_fine", None)
+    if fine is None:
+        from .evaluator import Evaluator
+
+        cfg = evaluator.config
+        fine = Evaluator(cfg.replace(swim={"dt": cfg.swim.dt / cfg.fitness.guard_refine}), device=evaluator.context)
+        evaluator._guard_fine = fine
+    return fine
+
+
+def coarse_error(coarse: np.ndarray, fine: np.ndarray, refine: int, order: int) -> np.ndarray:
+    """Relative error of the coarse distances, Richardson-estimated: |D_h - D_h/r| / (1 - r^-p) / |D_h/r|."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.abs(coarse - fine) / (1.0 - float(refine) ** -order) / np.abs(fine)
+
+
+def guard(a: Assessment, n_offspring: int, config: Config, evaluator) -> tuple[Assessment, dict]:
+    """``a`` with unconverged candidates ranked by their lower distance; and counts.
+
+    ``a`` covers the offspring (first ``n_offspring``) and then the
+    re-evaluated parents, with ``bodies`` kept.  Returns the new assessment
+    (fitness and distance of the guarded entries replaced, the swim seconds
+    including the guard's) and ``{"checked", "guarded"}``.
+    """
+    f = config.fitness
+    fit, dist, case = a.fitness.copy(), a.distance.copy(), a.case.copy()
+    checked = np.zeros(len(fit), bool)
+    swims = np.isin(case, SWIM_CASES)
+    guarded = 0
+    t0 = time.perf_counter()
+    fine = fine_evaluator(evaluator)
+    order = ORDER[config.swim.integrator]
+    for _ in range(MAX_ROUNDS):
+        top = np.r_[rank(fit[:n_offspring])[: config.es.mu], rank(fit)[: config.es.elitists]]
+        todo = np.unique(top[swims[top] & ~checked[top]])
+        if not len(todo):
+            break
+        res = fine.evaluate([a.bodies[i] for i in todo])
+        checked[todo] = True
+        err = coarse_error(dist[todo], res.distance, f.guard_refine, order)
+        for i, d_fine, bad, e in zip(todo, res.distance, res.diverged, err):
+            if bad:  # the finer step blew up: the coarse value cannot be trusted
+                case[i], dist[i] = "diverged", np.nan
+            elif e > f.guard_tolerance:
+                dist[i] = min(dist[i], d_fine)
+            else:
+                continue
+            fit[i] = case_fitness(case[i], a.n_cells[i], dist[i], config)
+            guarded += 1
+    out = Assessment(fit, dist, a.n_cells, case, a.seconds_develop, a.seconds_build,
+                     a.seconds_swim + time.perf_counter() - t0, a.bodies)
+    return out, {"checked": int(checked.sum()), "guarded": guarded}
