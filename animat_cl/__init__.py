@@ -1,6 +1,8 @@
 """animat-cl: GRN-grown spring-mass swimmers with CPG control, swum in OpenCL.
 
 An open implementation of "An animat's cell doctrine" (ECAL 2011).
+Importing it loads numpy and scipy only: OpenCL when an ``Evaluator`` is
+made, matplotlib in ``animat_cl.plots`` alone.
 """
 
 from .body import Body
@@ -8,9 +10,8 @@ from .config import Config
 from .development import Embryo, develop
 from .errors import UserError
 from .evaluator import DeviceError, Evaluator, SwimResult, Trajectory
-from .fitness import Assessment, assess
+from .fitness import Assessment, assess, build_body
 from .genome import DIE, DIV, NEURON, OTHER, RU, TF, Genome
-from .morphology import build_body
 
 __version__ = "0.1.0"
 

@@ -169,32 +169,26 @@ def _robust_keys(r) -> dict:
 
 
 def _replay(args) -> int:
-    from . import runfile
-    from .development import develop
+    from . import replay, runfile
     from .evaluator import Evaluator
-    from .morphology import build_body
 
     config, _ = runfile.read_config(args.run)
     done = runfile.read_info(args.run).generations_done
     if done == 0:
         raise runfile.RunFileError(f"run file {args.run} holds no generation yet; nothing to replay")
-    gen = done - 1 if args.generation is None else args.generation
-    genome, seed, fitness, stored = runfile.read_best(args.run, gen)
     if args.seeds is not None and not 1 <= args.seeds <= MAX_REPLAY_SEEDS:
         raise UserError(f"--seeds must be between 1 and {MAX_REPLAY_SEEDS}, got {args.seeds}")
-    body, case = build_body(develop(genome, config), config, seed)
+    gen = done - 1 if args.generation is None else args.generation
+    ind = replay.load_individual(args.run, config, gen)
     evaluator = Evaluator(config, device=args.device)
-    recomputed = float("nan")
-    if body is not None:
-        recomputed = float(evaluator.evaluate([body]).distance[0])
+    stored, recomputed = ind.distance, replay.swim_distance(ind, evaluator)
     same = (math.isnan(stored) and math.isnan(recomputed)) or stored == recomputed
-    out = {"generation": gen, "case": case, "stored_fitness": fitness,
+    case = ind.case
+    out = {"generation": gen, "case": case, "stored_fitness": ind.fitness,
            "stored_distance": None if math.isnan(stored) else stored,
            "recomputed_distance": None if math.isnan(recomputed) else recomputed, "identical": same}
     if args.seeds:
-        from .replay import robust
-
-        r = robust(args.run, gen, args.seeds, evaluator=evaluator)
+        r = replay.robust(args.run, gen, args.seeds, evaluator=evaluator)
         out.update({"seeds": [int(x) for x in r.seeds], "distances": _floats(r.distances),
                     **{k: _floats([getattr(r, k)])[0] for k in ("mean", "sd", "min", "max")}})
     if args.json:

@@ -110,13 +110,14 @@ def clip_to_area(pos: np.ndarray, config: Config) -> np.ndarray:
                             np.clip(pos[:, 1], 0, config.dev.height - 1)])
 
 
-def develop(genome: Genome, config: Config | None = None, seed=None, record: bool = False) -> Embryo:
+def develop(genome: Genome, config: Config | None = None, *, record: bool = False) -> Embryo:
     """Grow an embryo from one cell at the centre of the grid (MODEL.md section 4).
 
-    ``seed`` is accepted for a uniform signature; development draws no random
-    number.  With ``record=True``, ``Embryo.history`` holds one dict per step
-    with the cells the step started from: ``positions`` (n, 2), ``is_cpg``,
-    and the masks ``divide``, ``die``, ``become_cpg`` (n,) of what they did.
+    Development draws no random number: the genome alone decides the embryo
+    (the eval seed enters at body building).  With ``record=True``,
+    ``Embryo.history`` holds one dict per step with the cells the step started
+    from: ``positions`` (n, 2), ``is_cpg``, and the masks ``divide``, ``die``,
+    ``become_cpg`` (n,) of what they did (``replay.development_steps`` reads it).
     """
     config = config or Config()
     d_ = config.dev

@@ -13,22 +13,35 @@ the case table (minimised; Eq. 17 read as the centre-of-mass distance D):
 | swim                  | -D                |
 | swim_cpg_unconnected  | -D / 2            |
 | diverged              | 1000              |
+
+This module is the only home of the case names: ``classify`` decides the
+case of a built body, ``build_body`` adds the cell-count window before
+building, ``assess`` turns a swim that diverged into "diverged", and
+``case_fitness`` scores a case.  Everything else uses ``CASES`` and
+``SWIM_CASES``.
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .config import Config
 from .development import develop
 from .genome import Genome
-from .morphology import build_body
+from .morphology import BodyInfo, build
 
+if TYPE_CHECKING:  # only for annotations
+    from .body import Body
+    from .development import Embryo
+
+# The order is the run file's case code (index into CASES): append only.
 CASES = ("too_small", "too_big", "disconnected", "no_cpg", "only_cpg", "swim", "swim_cpg_unconnected", "diverged")
-SWIM_CASES = ("swim", "swim_cpg_unconnected")
+SWIM_CASES = ("swim", "swim_cpg_unconnected")  # built bodies that are swum
+SWUM_CASES = SWIM_CASES + ("diverged",)        # what a swum body can end as
 
 
 @dataclass
@@ -67,6 +80,50 @@ def case_fitness(case: str, n_cells: int, distance: float, config: Config) -> fl
     if case == "swim_cpg_unconnected":
         return -distance * f.unconnected_factor
     raise ValueError(f"unknown fitness case {case!r}")
+
+
+def _count_case(n_cells: int, config: Config) -> str | None:
+    """"too_small" or "too_big" when the cell count is outside the window, else None."""
+    f = config.fitness
+    if n_cells < f.min_cells:
+        return "too_small"
+    if n_cells > f.max_cells:
+        return "too_big"
+    return None
+
+
+def classify(info: BodyInfo, config: Config) -> str:
+    """The fitness case (MODEL.md section 7) of a built body, before the swim.
+
+    ``info`` is ``morphology.build``'s; a body that could not be built has
+    ``info.connected`` False, so outside the cell window it is "disconnected".
+    """
+    count = _count_case(info.n_cells, config)
+    if count is not None:
+        return count
+    if not info.connected:
+        return "disconnected"
+    if info.n_cpg == 0:
+        return "no_cpg"
+    if info.n_cpg == info.n_cells:
+        return "only_cpg"
+    return "swim" if info.cpg_connected else "swim_cpg_unconnected"
+
+
+def build_body(embryo: Embryo, config: Config, seed) -> tuple[Body | None, str]:
+    """``(body, case)``: the body the fitness function swims, and the case that scores it.
+
+    The body when the case is one of ``SWIM_CASES``, else ``(None, case)``.
+    Embryos outside the cell-count window are not built at all: their case
+    needs no body, and building a few thousand cells would cost more than
+    their whole development.  ``seed`` as for ``morphology.build``.
+    """
+    count = _count_case(embryo.n_cells, config)
+    if count is not None:
+        return None, count
+    body, info = build(embryo, config, seed)
+    case = classify(info, config)
+    return (body if case in SWIM_CASES else None), case
 
 
 def grow(genomes: list[Genome], seeds, config: Config) -> tuple[list, list, list, float, float]:

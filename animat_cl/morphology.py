@@ -1,6 +1,6 @@
 """From developed cells to a swimming body (MODEL.md section 5, paper Eq. 9).
 
-``build_body(embryo, config, seed)`` turns the cells of an ``Embryo``
+``build(embryo, config, seed)`` turns the cells of an ``Embryo``
 (development-grid units) into a ``Body`` (body units, median spring l_n):
 
 1. springs: Delaunay triangulation of the cell positions (Qhull; ``QJ``
@@ -18,7 +18,8 @@
 8. CPG links drawn with Eq. (9); 9. seeded initial phases on the limit cycle.
 
 The seed drives only the random draws (the Eq. 9 p's, then the phases), so the
-same embryo and seed give the same body bit for bit.
+same embryo and seed give the same body bit for bit.  Building decides no
+fitness case: ``fitness.classify`` reads the ``BodyInfo``.
 """
 
 from __future__ import annotations
@@ -65,7 +66,7 @@ _GOLDEN = np.pi * (3.0 - np.sqrt(5.0))  # golden angle: nudges of one group neve
 
 @dataclass(frozen=True, eq=False)
 class BodyInfo:
-    """What ``build_body`` found; fitness code picks the case (MODEL.md section 7) from it.
+    """What ``build`` found; ``fitness.classify`` picks the case (MODEL.md section 7) from it.
 
     n_cells, n_cpg   cells and CPG cells of the embryo
     connected        a body was built and its spring graph is connected
@@ -381,31 +382,3 @@ def _cpg_connected(k: int, links: np.ndarray) -> bool:
         return False
     return _components(k, links)[0] == 1
 
-
-def classify(info: BodyInfo, config: Config) -> str:
-    """The fitness case (MODEL.md section 7) of a built body, before the swim."""
-    f = config.fitness
-    if info.n_cells < f.min_cells:
-        return "too_small"
-    if info.n_cells > f.max_cells:
-        return "too_big"
-    if not info.connected:
-        return "disconnected"
-    if info.n_cpg == 0:
-        return "no_cpg"
-    if info.n_cpg == info.n_cells:
-        return "only_cpg"
-    return "swim" if info.cpg_connected else "swim_cpg_unconnected"
-
-
-def build_body(embryo: Embryo, config: Config, seed) -> tuple[Body | None, str]:
-    """``(body, case)``: the body when it can swim (case "swim" or
-    "swim_cpg_unconnected"), else ``(None, case)`` with the case that decides
-    its fitness ("too_small", "too_big", "disconnected", "no_cpg", "only_cpg").
-    Bodies outside the cell-count window are not built at all."""
-    n, f = embryo.n_cells, config.fitness
-    if n < f.min_cells or n > f.max_cells:
-        return None, "too_small" if n < f.min_cells else "too_big"
-    body, info = build(embryo, config, seed)
-    case = classify(info, config)  # no body built: info.connected is False, so "disconnected"
-    return (body if case in ("swim", "swim_cpg_unconnected") else None), case

@@ -1,86 +1,57 @@
 """The paper's figures (Figs. 5-11) and a swim animation, from run files alone.
 
-``plot_runs`` reads the run files (``runfile``), re-develops the stored best
-individuals (``development.develop``), rebuilds their bodies with the stored
-eval seeds (``morphology.build``) and re-swims the final best one with
-``Evaluator.simulate``; nothing else is needed.  Lengths are in body units
-(the median spring is l_n = 2), development in grid units, time in the
-paper's time units.  Everything is drawn with matplotlib's Agg backend.
+``plot_runs`` reads the run files (``runfile``), has ``replay`` re-develop
+the stored best individuals, rebuild their bodies with the stored eval seeds
+and re-simulate the final best one, and draws them; this module computes
+nothing it draws.  Lengths are in body units (the median spring is l_n = 2),
+development in grid units, time in the paper's time units.
+
+Every figure is a ``matplotlib.figure.Figure`` on its own Agg canvas, made in the
+drawing call: no global backend is set, and pyplot's figures (a notebook's) are left alone.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib import animation
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import EllipseCollection, LineCollection
+from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from . import runfile
-from .development import develop
 from .errors import UserError
-from .fitness import SWIM_CASES
-from .morphology import build, classify
+from .replay import (ROLES, Individual, development_steps, load_individual, phase_shifts, trajectory,
+                     valid_frames)
+from .replay import MAX_RECORDS, record_every  # noqa: F401 (they lived here first)
 
 DPI = 100
-MAX_RECORDS = 300  # recorded swim frames at most
 C_CELL, C_CPG, C_SPRING, C_MUSCLE, C_PATH = "black", "tab:blue", "0.65", "tab:red", "tab:orange"
 C_U, C_V = "tab:red", "tab:green"
 NO_SWIMMER = "no swimmer in this run"
 
 
-@dataclass
-class Individual:
-    """The best individual of one generation, re-developed and rebuilt."""
-
-    generation: int
-    fitness: float
-    distance: float
-    embryo: object
-    body: object  # Body or None
-    info: object  # BodyInfo or None
-    case: str
-
-    @property
-    def swims(self) -> bool:
-        return self.body is not None and self.case in SWIM_CASES
-
-
-def load_individual(path, config, generation: int, record: bool = False) -> Individual:
-    """Develop and build the best individual of ``generation`` (``record``: keep the history)."""
-    genome, seed, fitness, distance = runfile.read_best(path, generation)
-    emb = develop(genome, config, record=record)
-    body, info = build(emb, config, seed)  # built even outside the cell window, to draw it
-    return Individual(generation, fitness, distance, emb, body, info, classify(info, config))
-
-
-def record_every(n_steps: int, max_records: int = MAX_RECORDS) -> int:
-    """Steps between recorded frames: at most ``max_records`` + 1 frames, the last step
-    included when a divisor of ``n_steps`` allows it."""
-    lo = max(1, math.ceil(n_steps / max_records))
-    for d in range(lo, 2 * lo + 1):
-        if n_steps % d == 0:
-            return d
-    return lo
-
-
 # ------------------------------------------------------------------ helpers
+
+def _figure(nrows=None, ncols=None, figsize=None, dpi=DPI, layout=None, **subplots):
+    """A figure on its own Agg canvas (the backend is chosen here, per figure); given ``nrows``,
+    ``(figure, axes)`` as ``pyplot.subplots`` makes them (``subplots``: sharex, squeeze, height_ratios)."""
+    fig = Figure(figsize=figsize, dpi=dpi, layout=layout)
+    FigureCanvasAgg(fig)
+    return fig if nrows is None else (fig, fig.subplots(nrows, ncols, **subplots))
+
 
 def _save(fig, path: Path) -> Path:
     fig.savefig(path, dpi=DPI)
-    plt.close(fig)
     return path
 
 
 def _message(path: Path, title: str, text: str) -> Path:
-    fig = plt.figure(figsize=(8, 4), dpi=DPI)
+    fig = _figure(figsize=(8, 4))
     fig.suptitle(title)
     fig.text(0.5, 0.5, text, ha="center", va="center", fontsize=16, color="0.3")
     return _save(fig, path)
@@ -137,7 +108,7 @@ def _frame(ax, lo, hi, pad, aspect=None):
 
 def plot_fitness(infos: list, path: Path) -> Path:
     """Fig. 5: fitness (best solid, median dashed; symlog axis) and best distance per generation."""
-    fig, (a, b) = plt.subplots(2, 1, figsize=(8, 6.5), dpi=DPI, sharex=True)
+    fig, (a, b) = _figure(2, 1, figsize=(8, 6.5), sharex=True)
     for i, info in enumerate(infos):
         h, c = info.history, f"C{i % 10}"
         g = np.arange(info.generations_done)
@@ -163,7 +134,7 @@ def plot_fitness(infos: list, path: Path) -> Path:
 
 def plot_morphology(inds: list, config, path: Path) -> Path:
     """Fig. 6: the best body at some generations, drawn at one common scale."""
-    fig, axes = plt.subplots(1, len(inds), figsize=(min(10, max(8, 2.6 * len(inds))), 3.6), dpi=DPI, squeeze=False)
+    fig, axes = _figure(1, len(inds), figsize=(min(10, max(8, 2.6 * len(inds))), 3.6), squeeze=False)
     built = [i.body for i in inds if i.body is not None]
     half = max([0.5 * np.ptp(b.positions, axis=0).max() for b in built], default=10.0) + 2.0
     for ax, ind in zip(axes[0], inds):
@@ -187,23 +158,19 @@ def plot_morphology(inds: list, config, path: Path) -> Path:
     return _save(fig, path)
 
 
-DEV_ROLES = (  # (name, colour), in legend order; a cell takes the first role that applies
-    ("dies", "tab:orange"), ("divides and becomes CPG", "tab:purple"), ("becomes CPG", "tab:red"),
-    ("divides", "tab:blue"), ("is a CPG", "tab:green"), ("other", "black"))
+DEV_COLORS = ("tab:orange", "tab:purple", "tab:red", "tab:blue", "tab:green", "black")  # of replay.ROLES
 
 
 def plot_development(ind: Individual, config, path: Path) -> Path:
     """Fig. 7: the cells at the start of every developmental step, coloured by what they do in it."""
-    hist = ind.embryo.history or []
-    steps = [(f"step {i}: {_n_cells(len(h['positions']))}", h["positions"], _roles(h)) for i, h in enumerate(hist)]
-    steps.append((f"final: {_n_cells(ind.embryo.n_cells)}", ind.embryo.positions, np.where(ind.embryo.is_cpg, 4, 5)))
+    steps = [(f"step {i}: {_n_cells(len(p))}", p, r) for i, (p, r) in enumerate(development_steps(ind.embryo))]
+    steps[-1] = (f"final: {_n_cells(ind.embryo.n_cells)}",) + steps[-1][1:]
     allpos = np.concatenate([p for _, p, _ in steps if len(p)] or [np.zeros((1, 2))])
     lo, hi = allpos.min(axis=0), allpos.max(axis=0)
     ncol = min(5, len(steps))
     nrow = math.ceil(len(steps) / ncol)
-    fig, axes = plt.subplots(nrow, ncol, figsize=(10, 2.2 * nrow + 1.0), dpi=DPI, squeeze=False,
-                             layout="constrained")
-    colors = matplotlib.colors.to_rgba_array([c for _, c in DEV_ROLES])
+    fig, axes = _figure(nrow, ncol, figsize=(10, 2.2 * nrow + 1.0), squeeze=False, layout="constrained")
+    colors = matplotlib.colors.to_rgba_array(DEV_COLORS)
     for ax, (title, pos, role) in zip(axes.flat, steps):
         _cells(ax, pos, colors[role], 0.85 * config.dev.cell_radius)
         _frame(ax, lo, hi, 2.0, aspect=1.25)
@@ -213,7 +180,7 @@ def plot_development(ind: Individual, config, path: Path) -> Path:
         ax.set_axis_off()
     fig.suptitle(f"development of the best individual of generation {ind.generation}: "
                  "cells at the start of each step (grid units)", fontsize=11)
-    fig.legend(handles=[Line2D([], [], marker="o", ls="", color=c, label=n) for n, c in DEV_ROLES],
+    fig.legend(handles=[Line2D([], [], marker="o", ls="", color=c, label=n) for n, c in zip(ROLES, DEV_COLORS)],
                loc="outside lower center", ncol=6, fontsize=8, frameon=False,
                title="in this step the cell ...", title_fontsize=8)
     return _save(fig, path)
@@ -223,32 +190,17 @@ def _n_cells(n: int) -> str:
     return f"{n} cell" + "s" * (n != 1)
 
 
-def _roles(h: dict) -> np.ndarray:
-    """Index into DEV_ROLES of each cell of one history step."""
-    role = np.full(len(h["positions"]), 5)
-    for code, mask in ((4, h["is_cpg"]), (3, h["divide"]), (2, h["become_cpg"]),
-                       (1, h["become_cpg"] & h["divide"]), (0, h["die"])):
-        role[np.asarray(mask, bool)] = code
-    return role
-
-
-def _valid(traj):
-    """Frames before a divergence (all finite); at least one."""
-    ok = np.all(np.isfinite(traj.positions), axis=(1, 2))
-    return max(int(np.argmin(ok)) if not ok.all() else len(ok), 1)
-
-
 def plot_swimming(ind: Individual, traj, config, path: Path, n_snap: int = 6) -> Path:
     """Fig. 8: outlines along the centre-of-mass path, D(t), and the body at ``n_snap`` times."""
-    T = _valid(traj)
+    T = valid_frames(traj)
     pos, t = traj.positions[:T], traj.t[:T]
     com = pos.mean(axis=1)
     snaps = np.linspace(0, T - 1, n_snap).round().astype(int)
-    fig = plt.figure(figsize=(10, 9.5), dpi=DPI)
+    fig = _figure(figsize=(10, 9.5))
     gs = fig.add_gridspec(3, 3, height_ratios=(1.1, 1, 1), hspace=0.35, wspace=0.3,
                           left=0.08, right=0.98, top=0.91, bottom=0.05)
     ov = fig.add_subplot(gs[0, 0:2])
-    viridis = plt.get_cmap("viridis")
+    viridis = matplotlib.colormaps["viridis"]
 
     def cmap(x):  # viridis without its pale yellow end
         return viridis(0.85 * x)
@@ -295,13 +247,13 @@ def _writer(path: Path):
 def write_animation(ind: Individual, traj, config, path: Path, frames: int) -> Path:
     """The swim as ``frames`` frames (GIF via Pillow, or MP4 via ffmpeg): the whole path,
     and when the body moves farther than its own size a close-up following its centre of mass."""
-    T = _valid(traj)
+    T = valid_frames(traj)
     pos, t = traj.positions[:T], traj.t[:T]
     com = pos.mean(axis=1)
     idx = np.linspace(0, T - 1, frames).round().astype(int)
     half = np.abs(pos[idx] - com[idx, None]).max() + 1.5
     follow = np.ptp(com, axis=0).max() > half
-    fig, axes = plt.subplots(1, 1 + follow, figsize=(8 if follow else 5.6, 4.2), dpi=80, squeeze=False)
+    fig, axes = _figure(1, 1 + follow, figsize=(8 if follow else 5.6, 4.2), dpi=80, squeeze=False)
     axes = axes[0]
     fig.subplots_adjust(left=0.1, right=0.97, bottom=0.12, top=0.86, wspace=0.25)
     parts = []
@@ -330,12 +282,11 @@ def write_animation(ind: Individual, traj, config, path: Path, frames: int) -> P
         return [title, *[a for p in parts for a in p]]
 
     animation.FuncAnimation(fig, update, frames=frames, blit=False).save(path, writer=_writer(path), dpi=80)
-    plt.close(fig)
     return path
 
 
 def _message_animation(path: Path, text: str, frames: int) -> Path:
-    fig = plt.figure(figsize=(6.4, 4.8), dpi=80)
+    fig = _figure(figsize=(6.4, 4.8), dpi=80)
     fig.text(0.5, 0.5, text, ha="center", va="center", fontsize=16, color="0.3")
     count = fig.text(0.98, 0.02, "", ha="right", fontsize=8, color="0.6")  # frames differ: none is merged
 
@@ -344,34 +295,15 @@ def _message_animation(path: Path, text: str, frames: int) -> Path:
         return (count,)
 
     animation.FuncAnimation(fig, update, frames=frames).save(path, writer=_writer(path))
-    plt.close(fig)
     return path
-
-
-def phase_shifts(cpg: np.ndarray) -> np.ndarray:
-    """(2k,) phase of every neuron u_1, v_1, u_2, ... relative to u_1, radians in (-pi, pi].
-
-    On the limit cycle u = r cos(theta), v = r sin(theta), theta = atan2(v, u);
-    a neuron's phase is that of its signal read as A cos(psi(t)) with psi
-    increasing, so v lags u by a quarter period (leads, if theta turns clockwise).  The shift is the circular
-    mean over the second half of the record (after the coupling settled).
-    """
-    T = len(cpg)
-    c = cpg[T // 2:] if T >= 4 else cpg
-    theta = np.unwrap(np.arctan2(c[..., 1], c[..., 0]), axis=0)
-    rot = 1.0 if len(c) < 2 or theta[-1, 0] >= theta[0, 0] else -1.0
-    psi = rot * theta  # u = r cos(psi); v = r cos(psi - rot pi/2)
-    psi = np.stack([psi, psi - rot * np.pi / 2], axis=2).reshape(len(c), -1)
-    shift = np.angle(np.nanmean(np.exp(1j * (psi - psi[:, :1])), axis=0))
-    return np.where(shift <= -np.pi + 1e-9, shift + 2 * np.pi, shift)  # (-pi, pi]
 
 
 def plot_cpg(ind: Individual, traj, path: Path) -> Path:
     """Fig. 10: (a) u_i(t), v_i(t) of every CPG; (b) every neuron's phase shift relative to u_1."""
-    T = _valid(traj)
+    T = valid_frames(traj)
     t, cpg = traj.t[:T], traj.cpg[:T]
     k = cpg.shape[1]
-    fig, (a, b) = plt.subplots(2, 1, figsize=(10, 7), dpi=DPI, height_ratios=(1.3, 1))
+    fig, (a, b) = _figure(2, 1, figsize=(10, 7), height_ratios=(1.3, 1))
     for i in range(k):
         c = f"C{i % 10}"
         a.plot(t, cpg[:, i, 0], color=c, lw=1, label=f"CPG {i + 1}" if k <= 10 else None)
@@ -404,7 +336,7 @@ def plot_cpg(ind: Individual, traj, path: Path) -> Path:
 def plot_orientation(ind: Individual, config, path: Path) -> Path:
     """Fig. 11: CPG orientations as arrows and which neuron (u or v) drives each muscle."""
     body, info = ind.body, ind.info
-    fig, ax = plt.subplots(figsize=(9, 7), dpi=DPI)
+    fig, ax = _figure(1, 1, figsize=(9, 7))
     P = body.positions
     mus = np.flatnonzero(body.muscle_cpg >= 0)
     ax.add_collection(LineCollection(_segments(P, body.springs), colors=C_SPRING, linewidths=0.5))
@@ -468,11 +400,8 @@ def plot_runs(paths: list, out_dir=None, generations: list[int] | None = None, d
     cfg, last = first.config, first.generations_done - 1
     inds = [load_individual(paths[0], cfg, g, record=g == last) for g in _generations(generations, last + 1)]
     best = inds[-1] if inds[-1].generation == last else load_individual(paths[0], cfg, last, record=True)
-    traj = None
-    if best.swims:  # swim before writing anything: a bad device then leaves no half-written folder
-        from .evaluator import Evaluator
-
-        traj = Evaluator(cfg, device=device).simulate(best.body, record_every(cfg.swim.n_steps))
+    # swim before writing anything: a bad device then leaves no half-written folder
+    traj = trajectory(best, cfg, device=device) if best.swims else None
     out = Path(out_dir) if out_dir is not None else paths[0].parent
     try:
         out.mkdir(parents=True, exist_ok=True)

@@ -1,4 +1,10 @@
-"""Re-developing and re-swimming stored individuals, and their robust (many-seed) distance.
+"""Re-developing and re-swimming stored individuals: what ``animat-cl replay`` and the figures need.
+
+``load_individual`` re-develops and rebuilds the stored best of a generation
+(``Individual``), ``distance`` re-swims it as the fitness function did, and
+``trajectory`` re-simulates it with recorded frames; ``phase_shifts``
+reads the CPG phases off a trajectory (Fig. 10).  ``plots`` draws these;
+nothing here imports matplotlib.
 
 An individual's distance is a random variable of its eval seed: the seed
 draws its Eq. (9) links and its initial CPG phases, while development and
@@ -17,14 +23,130 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import runfile
+from .body import Body
 from .config import Config
-from .development import develop
-from .fitness import SWIM_CASES
-from .morphology import build_body
+from .development import Embryo, develop
+from .fitness import SWIM_CASES, build_body, classify
+from .morphology import BodyInfo, build
 
+MAX_RECORDS = 300  # recorded swim frames at most (``record_every``)
 ROBUST_SEEDS = 30   # eval seeds of the robust figure stored at the end of a run
 _ROBUST_TAG = 0x726F62  # keeps these streams apart from any other use of (run seed, generation)
 
+
+@dataclass
+class Individual:
+    """The best individual of one generation, as stored and re-developed.
+
+    genome, seed (its eval seed), fitness and distance as the run file holds
+    them; embryo (``record``: with its development history); body and info
+    from ``morphology.build``, built even outside the cell window (to draw
+    it; None when no body can be built); case from ``fitness.classify``.
+    """
+
+    generation: int
+    genome: object
+    seed: int
+    fitness: float
+    distance: float
+    embryo: Embryo
+    body: Body | None
+    info: BodyInfo
+    case: str
+
+    @property
+    def swims(self) -> bool:
+        """The fitness function swam this body (it may still have diverged)."""
+        return self.body is not None and self.case in SWIM_CASES
+
+
+def load_individual(path, config: Config, generation: int, record: bool = False) -> Individual:
+    """Develop and build the best individual of ``generation`` in run file ``path``.
+
+    ``config`` is the run's (``runfile.read_config``); ``record`` keeps the
+    development history (Fig. 7).  ``RunFileError`` for a generation not in the file.
+    """
+    genome, seed, fitness, distance = runfile.read_best(path, generation)
+    emb = develop(genome, config, record=record)
+    body, info = build(emb, config, seed)
+    return Individual(generation, genome, seed, fitness, distance, emb, body, info, classify(info, config))
+
+
+def swim_distance(ind: Individual, evaluator) -> float:
+    """``ind``'s swim distance recomputed (NaN when it does not swim or diverges).
+
+    The same launch as in the run, so a reproducible run gives the stored
+    distance bit for bit (``animat-cl replay``).
+    """
+    if not ind.swims:
+        return math.nan
+    return float(evaluator.evaluate([ind.body]).distance[0])
+
+
+def record_every(n_steps: int, max_records: int = MAX_RECORDS) -> int:
+    """Steps between recorded frames: at most ``max_records`` + 1 frames, the last step
+    included when a divisor of ``n_steps`` allows it."""
+    lo = max(1, math.ceil(n_steps / max_records))
+    for d in range(lo, 2 * lo + 1):
+        if n_steps % d == 0:
+            return d
+    return lo
+
+
+def trajectory(ind: Individual, config: Config, evaluator=None, device=None):
+    """``ind``'s swim re-simulated with at most ``MAX_RECORDS`` + 1 frames (``evaluator.Trajectory``)."""
+    from .evaluator import Evaluator
+
+    if ind.body is None:
+        raise ValueError(f"generation {ind.generation}: no body to swim ({ind.case})")
+    evaluator = evaluator or Evaluator(config, device=device)
+    return evaluator.simulate(ind.body, record_every(config.swim.n_steps))
+
+
+def valid_frames(traj) -> int:
+    """Frames of ``traj`` before a divergence (all positions finite); at least one."""
+    ok = np.all(np.isfinite(traj.positions), axis=(1, 2))
+    return max(int(np.argmin(ok)) if not ok.all() else len(ok), 1)
+
+
+# What a cell does in a developmental step (Fig. 7); it takes the first that applies.
+ROLES = ("dies", "divides and becomes CPG", "becomes CPG", "divides", "is a CPG", "other")
+
+
+def development_steps(embryo: Embryo) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``[(positions (n, 2), role (n,) index into ROLES)]``: the cells at the start of
+    every recorded step (``develop(..., record=True)``), then the final cells."""
+    steps = []
+    for h in embryo.history or []:
+        role = np.full(len(h["positions"]), ROLES.index("other"))
+        for name, mask in (("is a CPG", h["is_cpg"]), ("divides", h["divide"]), ("becomes CPG", h["become_cpg"]),
+                           ("divides and becomes CPG", h["become_cpg"] & h["divide"]), ("dies", h["die"])):
+            role[np.asarray(mask, bool)] = ROLES.index(name)  # in reverse order: the first that applies wins
+        steps.append((h["positions"], role))
+    final = np.where(embryo.is_cpg, ROLES.index("is a CPG"), ROLES.index("other"))
+    return steps + [(embryo.positions, final)]
+
+
+def phase_shifts(cpg: np.ndarray) -> np.ndarray:
+    """(2k,) phase of every neuron u_1, v_1, u_2, ... relative to u_1, radians in (-pi, pi].
+
+    ``cpg``: (T, k, 2) CPG states (u, v) over time, a ``Trajectory.cpg``.
+    On the limit cycle u = r cos(theta), v = r sin(theta), theta = atan2(v, u);
+    a neuron's phase is that of its signal read as A cos(psi(t)) with psi
+    increasing, so v lags u by a quarter period (leads, if theta turns clockwise).  The shift is the circular
+    mean over the second half of the record (after the coupling settled).
+    """
+    T = len(cpg)
+    c = cpg[T // 2:] if T >= 4 else cpg
+    theta = np.unwrap(np.arctan2(c[..., 1], c[..., 0]), axis=0)
+    rot = 1.0 if len(c) < 2 or theta[-1, 0] >= theta[0, 0] else -1.0
+    psi = rot * theta  # u = r cos(psi); v = r cos(psi - rot pi/2)
+    psi = np.stack([psi, psi - rot * np.pi / 2], axis=2).reshape(len(c), -1)
+    shift = np.angle(np.nanmean(np.exp(1j * (psi - psi[:, :1])), axis=0))
+    return np.where(shift <= -np.pi + 1e-9, shift + 2 * np.pi, shift)  # (-pi, pi]
+
+
+# ------------------------------------------------------------ robust replay
 
 def robust_seeds(run_seed: int, generation: int, n: int) -> np.ndarray:
     """(n,) uint64 eval seeds, a pure function of (run seed, generation); the first k of n are those of k."""

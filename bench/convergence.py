@@ -24,8 +24,7 @@ import time
 import numpy as np
 
 from animat_cl import Evaluator, develop, runfile
-from animat_cl.fitness import SWIM_CASES
-from animat_cl.morphology import build_body
+from animat_cl.fitness import SWIM_CASES, build_body
 
 
 def bodies_of(path, generations):

@@ -21,7 +21,7 @@ import time
 import numpy as np
 
 from animat_cl import Config, Evaluator, Genome, assess, develop
-from animat_cl.fitness import CASES
+from animat_cl.fitness import CASES, SWIM_CASES, SWUM_CASES
 
 SIZE_BINS = ((0, 0), (1, 9), (10, 99), (100, 299), (300, 500), (501, 10**9))
 
@@ -55,7 +55,7 @@ def main():
     t0 = time.perf_counter()
     a = assess(genomes, seeds, config, evaluator)
     total = time.perf_counter() - t0
-    swum = np.isin(a.case, ("swim", "swim_cpg_unconnected", "diverged"))
+    swum = np.isin(a.case, SWUM_CASES)
     out = {
         "bench": "develop", "genomes": len(genomes), "seed": args.seed, "device": evaluator.device_name,
         "dev_steps": config.dev.steps,
@@ -65,7 +65,7 @@ def main():
         "assess_build_s": round(a.seconds_build, 3), "assess_swim_s": round(a.seconds_swim, 3),
         "bodies_swum": int(swum.sum()),
         "case_shares": {c: round(v, 4) for c, v in a.case_shares().items()},
-        "swimmable_share": round(float(np.mean(np.isin(a.case, ("swim", "swim_cpg_unconnected")))), 4),
+        "swimmable_share": round(float(np.mean(np.isin(a.case, SWIM_CASES))), 4),
         "swimmer_cells": {"min": int(a.n_cells[swum].min()) if swum.any() else None,
                           "median": float(np.median(a.n_cells[swum])) if swum.any() else None,
                           "max": int(a.n_cells[swum].max()) if swum.any() else None},

@@ -35,9 +35,16 @@ from pathlib import Path
 import numpy as np
 
 import animat_cl
-from animat_cl import Config, Evaluator, assess, develop, es, runfile
-from animat_cl.morphology import build_body
+from animat_cl import Config, Evaluator, assess, develop, es, fitness, runfile
 from animat_cl.synthetic import population
+
+try:
+    from animat_cl.fitness import build_body
+except ImportError:  # older commits: it lived in morphology
+    from animat_cl.morphology import build_body
+
+# bodies swum: their case is a swimmable one or "diverged" (named here for commits before SWUM_CASES)
+SWUM_CASES = getattr(fitness, "SWUM_CASES", ("swim", "swim_cpg_unconnected", "diverged"))
 
 REFERENCE = Path(__file__).resolve().parent.parent / "results" / "run-seed1.h5"
 SPLIT = {"springs": "-DBENCH_NO_SPRINGS", "drag": "-DBENCH_NO_DRAG", "coupling": "-DBENCH_NO_COUPLING"}
@@ -84,7 +91,7 @@ def one_generation(path, config, evaluator, workers) -> dict:
     t3 = time.perf_counter()
     return {"ask": t1 - t0, "develop": a.seconds_develop, "build": a.seconds_build, "swim": a.seconds_swim,
             "tell": t3 - t2, "total": t3 - t0, "individuals": len(genomes),
-            "swum": int(np.isin(a.case, ("swim", "swim_cpg_unconnected", "diverged")).sum()),
+            "swum": int(np.isin(a.case, SWUM_CASES).sum()),
             "genomes": genomes, "seeds": seeds}
 
 

@@ -24,6 +24,7 @@ import time
 import numpy as np
 
 from animat_cl import Config, Evaluator, Genome, assess
+from animat_cl.fitness import SWUM_CASES
 from animat_cl.synthetic import population
 
 
@@ -61,7 +62,7 @@ def main():
             a = assess(genomes, rng.integers(0, 2**63, n), config, ev)
             row["assess_s"] = round(time.perf_counter() - t0, 3)
             row["assess_s_per_genome"] = round(row["assess_s"] / n, 5)
-            row["assess_swum"] = int(np.isin(a.case, ("swim", "swim_cpg_unconnected", "diverged")).sum())
+            row["assess_swum"] = int(np.isin(a.case, SWUM_CASES).sum())
         row["peak_rss_mb"] = round(peak_rss_mb(), 1)
         rows.append(row)
     per = {r["bodies"]: r["swim_s_per_body"] for r in rows}

@@ -28,8 +28,9 @@ import numpy as np
 
 from animat_cl import Config, Evaluator, Genome, develop, runfile
 from animat_cl.analysis import LONG_SPRING, shape
-from animat_cl.fitness import CASES, SWIM_CASES
-from animat_cl.morphology import build_body
+from animat_cl.fitness import CASES, SWIM_CASES, SWUM_CASES, build_body
+
+BUILT_CASES = [k for k in CASES if k in SWIM_CASES or k not in SWUM_CASES]  # all but a diverged swim
 
 
 def generation0(n: int, seed: int, factors: list[float]) -> dict:
@@ -58,7 +59,7 @@ def generation0(n: int, seed: int, factors: list[float]) -> dict:
         case = np.array(r["case"])
         cells, ratio = np.array(r["cells"]), np.array(r["ratio"])
         out[str(c)] = {
-            "case_shares": {k: round(float(np.mean(case == k)), 4) for k in CASES if k != "diverged"},
+            "case_shares": {k: round(float(np.mean(case == k)), 4) for k in BUILT_CASES},
             "swimmable": round(float(np.mean(np.isin(case, SWIM_CASES))), 4),
             "swimmer_cells_q": [float(q) for q in np.percentile(cells, [0, 25, 50, 75, 100])] if len(cells) else None,
             "longest_over_median_q": [round(float(q), 2) for q in np.percentile(ratio, [50, 90, 99, 100])]

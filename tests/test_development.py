@@ -374,11 +374,11 @@ def test_reference_case_is_not_trivial():
 
 
 @pytest.mark.parametrize("seed", [9, 18])
-def test_development_is_deterministic_and_ignores_seed(seed):
+def test_development_is_deterministic(seed):
     g = Genome.random(np.random.default_rng(seed))
-    a = develop(g, CFG, seed=1)
-    b = develop(Genome(*g.to_arrays()), CFG, seed=123456789)
-    c = develop(g, CFG)
+    a = develop(g, CFG)
+    b = develop(Genome(*g.to_arrays()), CFG)
+    c = develop(g, CFG, record=True)
     assert a.n_cells > 10
     for e in (b, c):
         assert e.positions.tobytes() == a.positions.tobytes()

@@ -8,8 +8,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from animat_cl import Config, Genome, SwimResult, assess, build_body, develop
-from animat_cl.fitness import CASES, case_fitness
+from animat_cl import Config, Embryo, Genome, SwimResult, assess, build_body, develop
+from animat_cl.fitness import CASES, case_fitness, classify
+from animat_cl.morphology import BodyInfo
 from animat_cl.genome import N_COLUMNS, value_mask
 
 from helpers import die, div, genome, neuron, ru
@@ -50,6 +51,31 @@ def test_case_fitness_table(case, n, d, want):
 def test_case_fitness_rejects_unknown_case():
     with pytest.raises(ValueError, match="unknown fitness case"):
         case_fitness("swam", 10, 1.0, Config())
+
+
+@pytest.mark.parametrize("info, want", [
+    (BodyInfo(9, 3, connected=True, cpg_connected=True), "too_small"),     # the count comes first
+    (BodyInfo(501, 3, connected=True, cpg_connected=True), "too_big"),
+    (BodyInfo(10, 3, connected=True, cpg_connected=True), "swim"),         # both window ends belong to it
+    (BodyInfo(500, 3, connected=True), "swim_cpg_unconnected"),
+    (BodyInfo(40, 3), "disconnected"),                                      # no body built: not connected
+    (BodyInfo(40, 0, connected=True), "no_cpg"),
+    (BodyInfo(40, 40, connected=True, cpg_connected=True), "only_cpg")])
+def test_classify_decides_the_case_from_the_body_info(info, want):
+    assert classify(info, Config()) == want
+
+
+def test_embryos_outside_the_cell_window_are_not_built(monkeypatch):
+    from animat_cl import fitness
+
+    def no_build(*a, **k):
+        raise AssertionError("built a body whose cell count already decides its case")
+
+    monkeypatch.setattr(fitness, "build", no_build)
+    for n, want in ((3, "too_small"), (600, "too_big")):
+        emb = Embryo(np.zeros((n, 2)), np.zeros(n, bool), np.full((n, 4), np.nan), np.array([0.25, 0.75]),
+                     np.zeros((0, 100, 80)), 100, 80)
+        assert build_body(emb, Config(), 0) == (None, want)
 
 
 def test_hand_genomes_give_their_cases(make_evaluator):

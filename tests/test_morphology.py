@@ -1,4 +1,4 @@
-"""build_body: springs, ring walk, muscles, CPG orientation and links (MODEL.md section 5, Eq. 9)."""
+"""morphology.build: springs, ring walk, muscles, CPG orientation and links (MODEL.md section 5, Eq. 9)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,8 @@ from scipy.spatial import ConvexHull
 
 from animat_cl import Body, Config
 from animat_cl.development import Embryo
-from animat_cl.morphology import build, build_body
+from animat_cl.fitness import build_body
+from animat_cl.morphology import build
 from animat_cl.synthetic import hex_blob
 
 from helpers import config_with
