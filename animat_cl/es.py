@@ -10,6 +10,11 @@ with a fresh eval seed (``reevaluation``), and that draw is what selection
 ranks; without it, elitists keep their first draw forever (old runs).  NaN
 fitness ranks worst.
 
+The loop is ``ask`` (and ``reevaluation``), ``fitness.assess``, then
+``tell(state, offspring, assessment, config)``: the fitness goes into
+``tell`` as an argument, and the statistics of a generation are not kept
+here (``evolution.generation_row``).
+
 All randomness comes from the run's own numpy PCG64 generator, whose state
 is part of ``ESState`` (and of every checkpoint).
 """
@@ -24,11 +29,14 @@ from .config import Config
 from .genome import Genome, delete, duplicate, mutate, transpose
 
 
+RESULTS = ("fitness", "distance", "case", "n_cells")  # what an evaluation gives each individual
+
+
 @dataclass
 class Population:
     """Individuals as parallel lists/arrays: genomes (n,), sigma (n,) float64,
-    seed (n,) uint64 eval seeds, and once evaluated fitness, distance (float64),
-    case (str) and n_cells (int64)."""
+    seed (n,) uint64 eval seeds, and once evaluated (``with_results``) fitness,
+    distance (float64), case (str) and n_cells (int64)."""
 
     genomes: list
     sigma: np.ndarray
@@ -53,6 +61,15 @@ class Population:
         if any(len(a) != len(self) for a in arrays):
             raise ValueError(f"evaluated: {len(self)} individuals but results of lengths {[len(a) for a in arrays]}")
         return Population(self.genomes, self.sigma, self.seed, *arrays)
+
+    def with_results(self, assessment, start: int = 0) -> "Population":
+        """A copy carrying rows ``start:start + len(self)`` of an assessment's results.
+
+        ``assessment``: anything with (n,) arrays ``RESULTS`` (fitness,
+        distance, case, n_cells), such as a ``fitness.Assessment``.
+        """
+        rows = slice(start, start + len(self))
+        return self.evaluated(*(np.asarray(getattr(assessment, k))[rows] for k in RESULTS))
 
     @staticmethod
     def concat(a: "Population", b: "Population") -> "Population":
@@ -118,17 +135,27 @@ def rank(fitness: np.ndarray) -> np.ndarray:
     return np.argsort(key, kind="stable")
 
 
-def tell(state: ESState, offspring: Population, config: Config, parents: Population | None = None) -> ESState:
-    """Select the next parents from the evaluated offspring (and the old parents' elite).
+def tell(state: ESState, offspring: Population, assessment, config: Config,
+         parents: Population | None = None) -> ESState:
+    """Select the next parents from the offspring (and the old parents' elite) by their assessment.
 
-    ``parents``: the evaluated ``reevaluation`` of this generation; it replaces
-    the old parents' stored draws in the selection.
+    ``assessment``: the evaluation of ``offspring`` followed, when ``parents``
+    is given, by that of ``parents`` (this generation's ``reevaluation``), as
+    one ``fitness.assess`` call returns it: (n,) arrays ``RESULTS``.  The
+    re-evaluated parents' draws replace the old parents' stored ones in the
+    selection.  The new parents carry their results (the checkpoint stores them).
     """
     es = config.es
-    if offspring.fitness is None:
-        raise ValueError("tell: the offspring have not been evaluated")
-    if parents is not None and (parents.fitness is None or len(parents) != len(state.parents or ())):
-        raise ValueError("tell: the re-evaluated parents must be the evaluated state.parents")
+    n_par = 0 if parents is None else len(parents)
+    n = len(np.asarray(assessment.fitness))
+    if n != len(offspring) + n_par:
+        raise ValueError(f"tell: an assessment of {n} individuals for {len(offspring)} offspring"
+                         + (f" and {n_par} re-evaluated parents" if parents is not None else ""))
+    if parents is not None and n_par != len(state.parents or ()):
+        raise ValueError("tell: the re-evaluated parents must be state.parents")
+    offspring = offspring.with_results(assessment)
+    if parents is not None:
+        parents = parents.with_results(assessment, len(offspring))
     if state.parents is None:
         nxt = offspring.take(rank(offspring.fitness)[: es.mu])
     else:

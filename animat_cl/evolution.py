@@ -22,16 +22,17 @@ from . import __version__, es, filesafe, replay, runfile
 from .config import Config
 from .errors import RunFileError
 from .evaluator import Evaluator
-from .fitness import assess
+from .fitness import SWIM_CASES, assess
 
 
 def next_generation(state: es.ESState, config: Config, evaluator, workers: int = 1
                     ) -> tuple[es.ESState, es.Population, dict]:
-    """One generation: ask, evaluate (offspring and, with ``es.reevaluate``, the parents), tell.
+    """One generation: ask, assess (offspring and, with ``es.reevaluate``, the parents), tell.
 
-    Returns ``(state after selection, evaluated offspring, seconds)``; seconds
-    has the keys develop, build, swim and total.  Offspring and re-evaluated
-    parents are swum in one launch; ``workers`` processes develop them (same results).
+    The one place that joins the three.  Returns ``(state after selection,
+    evaluated offspring, seconds)``; seconds has the keys develop, build, swim
+    and total.  Offspring and re-evaluated parents are swum in one launch;
+    ``workers`` processes develop them (same results).
     """
     t0 = time.perf_counter()
     offspring = es.ask(state, config)
@@ -40,28 +41,42 @@ def next_generation(state: es.ESState, config: Config, evaluator, workers: int =
     if again is not None:
         genomes, seeds = genomes + again.genomes, np.concatenate([seeds, again.seed])
     a = assess(genomes, seeds, config, evaluator, workers=workers)
-    results = [np.asarray(x) for x in (a.fitness, a.distance, a.case, a.n_cells)]
-    lam = len(offspring)
-    offspring = offspring.evaluated(*(x[:lam] for x in results))
-    if again is not None:
-        again = again.evaluated(*(x[lam:] for x in results))
-    state = es.tell(state, offspring, config, parents=again)
+    state = es.tell(state, offspring, a, config, parents=again)
     seconds = {"develop": a.seconds_develop, "build": a.seconds_build, "swim": a.seconds_swim,
                "total": time.perf_counter() - t0}
-    return state, offspring, seconds
+    return state, offspring.with_results(a), seconds
+
+
+def generation_row(offspring: es.Population, state: es.ESState, seconds: dict) -> dict:
+    """The statistics of one generation, named and typed as ``runfile.GEN_SCALARS``.
+
+    ``offspring``: the evaluated offspring; ``state``: the state after
+    selection (its first parent is the best); ``seconds``: next_generation's.
+    Pure: the run file writes the row as it is, and the CLI prints it.
+    """
+    best = state.parents.take([0])
+    fit = offspring.fitness
+    stats = {
+        "best_fitness": best.fitness[0], "median_fitness": np.nanmedian(np.where(np.isnan(fit), np.inf, fit)),
+        "best_distance": best.distance[0], "swimmers": int(np.isin(offspring.case, SWIM_CASES).sum()),
+        "sigma_min": offspring.sigma.min(), "sigma_median": np.median(offspring.sigma),
+        "sigma_max": offspring.sigma.max(), **{f"seconds_{k}": v for k, v in seconds.items()},
+    }
+    return {name: np.asarray(stats[name], dtype=dt).item() for name, dt, _ in runfile.GEN_SCALARS}
 
 
 def run_generations(path, config: Config, evaluator, until: int, on_generation=None, workers: int = 1) -> int:
     """Evaluate generations until ``until`` are done; returns the number done.
 
     ``on_generation(generation, row)`` is called after each generation is
-    safely on disk (``row``: the values just written, named as runfile.GEN_SCALARS).
+    safely on disk (``row``: its ``generation_row``, as written).
     """
     state = runfile.load_state(path)
     ran = False
     while state.generation < until:
         state, offspring, seconds = next_generation(state, config, evaluator, workers)
-        row = runfile.append_generation(path, offspring, state, seconds)
+        row = generation_row(offspring, state, seconds)
+        runfile.append_generation(path, offspring, state, row)
         ran = True
         if on_generation is not None:
             on_generation(state.generation - 1, row)
@@ -114,7 +129,8 @@ def evolve(path, config: Config, seed: int, device=None, force: bool = False, on
         try:
             runfile.create(staging, config, seed, evaluator.device_name, __version__)
             state, offspring, seconds = next_generation(runfile.load_state(staging), config, evaluator, workers)
-            row = runfile.append_generation(staging, offspring, state, seconds)
+            row = generation_row(offspring, state, seconds)
+            runfile.append_generation(staging, offspring, state, row)
             filesafe.replace(staging, path)
         finally:
             staging.unlink(missing_ok=True)

@@ -44,7 +44,7 @@ GEN_SCALARS = (
     ("best_fitness", "f8", "fitness of the best parent after selection (minimised)"),
     ("median_fitness", "f8", "median fitness of the generation's offspring"),
     ("best_distance", "f8", "swim distance of the best parent (NaN if it did not swim), body units"),
-    ("swimmers", "i4", "offspring that swam (cases swim, swim_cpg_unconnected)"),
+    ("swimmers", "i4", "offspring that swam (cases swim, swim_cpg_unconnected)"),  # stored in every run file: keep as is
     ("sigma_min", "f8", "smallest offspring step size"),
     ("sigma_median", "f8", "median offspring step size"),
     ("sigma_max", "f8", "largest offspring step size"),
@@ -238,29 +238,27 @@ def _append(ds: h5py.Dataset, rows) -> None:
     ds[n:] = rows
 
 
-def append_generation(path, offspring: Population, state: ESState, seconds: dict) -> dict:
+def append_generation(path, offspring: Population, state: ESState, row: dict) -> None:
     """Add one evaluated generation and the checkpoint after it, atomically.
 
-    Returns the generation's row of ``GEN_SCALARS`` as written.
+    ``offspring``: the evaluated offspring (``GEN_ROWS``); ``state``: the ES
+    state after selection (best parent, checkpoint); ``row``: the
+    generation's statistics, one value per ``GEN_SCALARS`` name
+    (``evolution.generation_row``), written as they are.
     """
     path = Path(path)
+    names = [name for name, _, _ in GEN_SCALARS]
+    if sorted(row) != sorted(names):
+        raise ValueError(f"append_generation: the row must have the GEN_SCALARS {names}, got {sorted(row)}")
     best = state.parents.take([0])
-    fit = offspring.fitness
-    swum = np.isin(offspring.case, ("swim", "swim_cpg_unconnected"))
-    stats = {
-        "best_fitness": best.fitness[0], "median_fitness": np.nanmedian(np.where(np.isnan(fit), np.inf, fit)),
-        "best_distance": best.distance[0], "swimmers": int(swum.sum()),
-        "sigma_min": offspring.sigma.min(), "sigma_median": np.median(offspring.sigma),
-        "sigma_max": offspring.sigma.max(), **{f"seconds_{k}": v for k, v in seconds.items()},
-    }
 
     def fill(f):
         gen = f["generations"]
         done = int(f.attrs["generations_done"])
         if done != state.generation - 1:
             raise RunFileError(f"{path}: holds {done} generations, cannot append generation {state.generation - 1}")
-        for name, _, _ in GEN_SCALARS:
-            _append(gen[name], [stats[name]])
+        for name in names:
+            _append(gen[name], [row[name]])
         _append(gen["fitness"], [offspring.fitness])
         _append(gen["distance"], [offspring.distance])
         _append(gen["case"], [[CASES.index(c) for c in offspring.case]])
@@ -283,7 +281,6 @@ def append_generation(path, offspring: Population, state: ESState, seconds: dict
         f.attrs["generations_done"] = state.generation
 
     _atomic(path, fill, copy_from=True)
-    return {name: np.asarray(stats[name], dtype=dt).item() for name, dt, _ in GEN_SCALARS}
 
 
 # The robust figure of a finished run: its final best swum with many fresh eval

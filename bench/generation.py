@@ -79,7 +79,9 @@ def one_generation(path, config, evaluator, workers) -> dict:
     a = assess(genomes, seeds, config, evaluator, **assess_kwargs(workers))
     t2 = time.perf_counter()
     lam = len(offspring)
-    if hasattr(offspring, "evaluated"):
+    if "assessment" in inspect.signature(es.tell).parameters:  # the fitness goes into tell
+        es.tell(state, offspring, a, config, parents=again)
+    elif hasattr(offspring, "evaluated"):
         off = offspring.evaluated(a.fitness[:lam], a.distance[:lam], a.case[:lam], a.n_cells[:lam])
         par = None if again is None else again.evaluated(a.fitness[lam:], a.distance[lam:], a.case[lam:],
                                                          a.n_cells[lam:])

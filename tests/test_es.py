@@ -8,12 +8,13 @@ follow every individual by identity.
 from __future__ import annotations
 
 import json
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from animat_cl import RU, TF, Config, Genome
-from animat_cl.es import ESState, Population, ask, new_state, rank, tell
+from animat_cl.es import ESState, Population, ask, new_state, rank, reevaluation, tell
 
 NO_STRUCT = {"p_dup": 0.0, "p_trans": 0.0, "p_del": 0.0}
 
@@ -33,6 +34,11 @@ def evaluated(pop: Population, fitness) -> Population:
     pop.case = np.array(["swim"] * n, dtype=object)
     pop.n_cells = np.arange(n, dtype=np.int64) + 10
     return pop
+
+
+def results(pop: Population):
+    """``pop``'s made-up results as the assessment ``tell`` takes (what ``fitness.assess`` would give)."""
+    return SimpleNamespace(fitness=pop.fitness, distance=pop.distance, case=pop.case, n_cells=pop.n_cells)
 
 
 def labelled(prefix: str, fitness, sigma=0.05, seed0=0) -> Population:
@@ -230,7 +236,7 @@ def test_tell_first_generation_takes_the_best_mu_offspring_sorted():
     fit = np.array([5.0, -1.0, 3.0, 0.5, -7.0, 9.0, 2.0, -1.0, 8.0, 4.0])
     off = labelled("o", fit)
     state = new_state(0)
-    nxt = tell(state, off, cfg)
+    nxt = tell(state, off, results(off), cfg)
     assert nxt.generation == 1
     assert len(nxt.parents) == 4
     assert nxt.parents.genomes == ["o4", "o1", "o7", "o3"]  # ties keep order
@@ -247,7 +253,7 @@ def test_elitists_survive_when_every_offspring_is_worse():
     par.distance = np.array([10.0, 9.0, 8.0, 7.0])
     state = ESState(3, par, np.random.default_rng(0))
     off = labelled("o", [5.0, 0.0, 3.0, 1.0, 7.0, 2.0, 6.0, 4.0], seed0=100)
-    nxt = tell(state, off, cfg)
+    nxt = tell(state, off, results(off), cfg)
     assert nxt.generation == 4
     p = nxt.parents
     assert len(p) == 4
@@ -268,7 +274,7 @@ def test_offspring_elitist_is_not_taken_twice():
     cfg = es_config(mu=4, lam=6, elitists=2)
     par = labelled("p", [-5.0, -1.0, 3.0, 4.0])
     off = labelled("o", [2.0, -6.0, -3.0, 7.0, 0.0, 8.0])
-    nxt = tell(ESState(1, par, np.random.default_rng(0)), off, cfg)
+    nxt = tell(ESState(1, par, np.random.default_rng(0)), off, results(off), cfg)
     # elite of the pool: o1 (-6), p0 (-5); then the best offspring not yet taken: o2 (-3), o4 (0)
     assert nxt.parents.genomes == ["o1", "p0", "o2", "o4"]
     np.testing.assert_array_equal(nxt.parents.fitness, [-6.0, -5.0, -3.0, 0.0])
@@ -278,7 +284,7 @@ def test_zero_elitists_is_a_plain_comma_selection():
     cfg = es_config(mu=3, lam=5, elitists=0)
     par = labelled("p", [-100.0, -99.0, -98.0])
     off = labelled("o", [4.0, 2.0, 3.0, 1.0, 5.0])
-    nxt = tell(ESState(1, par, np.random.default_rng(0)), off, cfg)
+    nxt = tell(ESState(1, par, np.random.default_rng(0)), off, results(off), cfg)
     assert nxt.parents.genomes == ["o3", "o1", "o2"]
 
 
@@ -306,7 +312,8 @@ def test_tell_matches_a_reference_selection_on_random_fitness_with_ties_and_nan(
         off_fit = rng.integers(-3, 4, lam).astype(float)
         par_fit[rng.random(mu) < 0.2] = np.nan
         off_fit[rng.random(lam) < 0.2] = np.nan
-        nxt = tell(ESState(1, labelled("p", par_fit), rng), labelled("o", off_fit), cfg)
+        off = labelled("o", off_fit)
+        nxt = tell(ESState(1, labelled("p", par_fit), rng), off, results(off), cfg)
         expect = _reference_selection(par_fit, off_fit, mu, elitists)
         assert len(nxt.parents) == mu
         # ties keep pool order (parents before offspring, then by index)
@@ -331,7 +338,7 @@ def test_nan_offspring_never_beat_finite_ones():
     cfg = es_config(mu=4, lam=8, elitists=1)
     par = labelled("p", [1.0, 2.0, 3.0, 4.0])
     off = labelled("o", [np.nan, 50.0, np.nan, 60.0, np.nan, 70.0, np.nan, np.nan])
-    nxt = tell(ESState(1, par, np.random.default_rng(0)), off, cfg)
+    nxt = tell(ESState(1, par, np.random.default_rng(0)), off, results(off), cfg)
     assert nxt.parents.genomes == ["p0", "o1", "o3", "o5"]
 
 
@@ -339,13 +346,14 @@ def test_nan_only_offspring_still_fill_the_parents():
     cfg = es_config(mu=4, lam=6, elitists=2)
     par = labelled("p", [1.0, 2.0, 3.0, 4.0])
     off = labelled("o", [np.nan] * 6)
-    nxt = tell(ESState(1, par, np.random.default_rng(0)), off, cfg)
+    nxt = tell(ESState(1, par, np.random.default_rng(0)), off, results(off), cfg)
     assert len(nxt.parents) == 4
     assert nxt.parents.genomes[:2] == ["p0", "p1"]
     assert all(g.startswith("o") for g in nxt.parents.genomes[2:])
     assert np.isnan(nxt.parents.fitness[2:]).all()
     # and in generation 0, all-NaN offspring give mu NaN parents
-    first = tell(new_state(0), labelled("o", [np.nan] * 6), cfg)
+    off = labelled("o", [np.nan] * 6)
+    first = tell(new_state(0), off, results(off), cfg)
     assert len(first.parents) == 4 and np.isnan(first.parents.fitness).all()
 
 
@@ -353,16 +361,36 @@ def test_nan_parents_lose_their_elite_place_to_finite_offspring():
     cfg = es_config(mu=3, lam=4, elitists=2)
     par = labelled("p", [np.nan, np.nan, np.nan])
     off = labelled("o", [9.0, 8.0, 7.0, 6.0])
-    nxt = tell(ESState(1, par, np.random.default_rng(0)), off, cfg)
+    nxt = tell(ESState(1, par, np.random.default_rng(0)), off, results(off), cfg)
     assert nxt.parents.genomes == ["o3", "o2", "o1"]
 
 
-def test_tell_on_unevaluated_offspring_raises():
+def test_tell_needs_an_assessment_of_every_individual():
     cfg = es_config(mu=4, lam=10)
     state = new_state(1)
     off = ask(state, cfg)
-    with pytest.raises(ValueError, match="not been evaluated"):
-        tell(state, off, cfg)
+    with pytest.raises(ValueError, match="assessment of 9 individuals for 10 offspring"):
+        tell(state, off, results(evaluated(off.take(range(9)), np.zeros(9))), cfg)
+    nxt = tell(state, off, results(evaluated(off.take(range(10)), np.arange(10.0))), cfg)
+    off2, again = ask(nxt, cfg), reevaluation(nxt, cfg)
+    offspring_only = results(evaluated(off2.take(range(10)), np.zeros(10)))
+    with pytest.raises(ValueError, match="for 10 offspring and 4 re-evaluated parents"):
+        tell(nxt, off2, offspring_only, cfg, parents=again)
+
+
+def test_reevaluated_parents_are_ranked_by_their_new_draw():
+    cfg = es_config(mu=2, lam=3, elitists=2)
+    old = labelled("p", [-9.0, -8.0])  # the old draws: they would keep both places
+    off = labelled("o", [-5.0, 1.0, 2.0])
+    again = Population(old.genomes, old.sigma, np.array([50, 51], np.uint64))
+    both = SimpleNamespace(**{k: np.concatenate([getattr(off, k), v]) for k, v in (
+        ("fitness", [-1.0, -6.0]), ("distance", [1.0, 6.0]), ("case", np.array(["swim"] * 2, object)),
+        ("n_cells", [20, 21]))})
+    nxt = tell(ESState(1, old, np.random.default_rng(0)), off, both, cfg, parents=again)
+    assert nxt.parents.genomes == ["p1", "o0"]  # p1's new -6 beats o0's -5, which beats p0's new -1
+    np.testing.assert_array_equal(nxt.parents.fitness, [-6.0, -5.0])
+    np.testing.assert_array_equal(nxt.parents.seed, np.array([51, 0], np.uint64))  # the new draw's seed
+    np.testing.assert_array_equal(nxt.parents.n_cells, [21, 10])
 
 
 def test_generation_counter_counts_tells():
@@ -372,7 +400,7 @@ def test_generation_counter_counts_tells():
     for g in range(4):
         assert state.generation == g
         off = ask(state, cfg)
-        state = tell(state, evaluated(off, rng.normal(size=4)), cfg)
+        state = tell(state, off, results(evaluated(off, rng.normal(size=4))), cfg)
         assert len(state.parents) == 2
     assert state.generation == 4
 
@@ -397,7 +425,7 @@ def _run(seed: int, cfg: Config, generations: int):
     for _ in range(generations):
         off = ask(state, cfg)
         asked.append(off)
-        state = tell(state, evaluated(off, _fake_fitness(off)), cfg)
+        state = tell(state, off, results(evaluated(off, _fake_fitness(off))), cfg)
     return state, asked
 
 
@@ -427,6 +455,6 @@ def test_rng_state_roundtrips_through_json_and_continues_the_stream(odd_uint32):
     for _ in range(2):
         a, b = ask(state, cfg), ask(twin, cfg)
         _assert_same_population(a, b)
-        state = tell(state, evaluated(a, _fake_fitness(a)), cfg)
-        twin = tell(twin, evaluated(b, _fake_fitness(b)), cfg)
+        state = tell(state, a, results(evaluated(a, _fake_fitness(a))), cfg)
+        twin = tell(twin, b, results(evaluated(b, _fake_fitness(b))), cfg)
     assert state.rng.random() == twin.rng.random()

@@ -19,7 +19,7 @@ import pytest
 
 from animat_cl import Config, __version__, filesafe, runfile
 from animat_cl import es as es_mod
-from animat_cl.evolution import evolve, next_generation, resume, run_generations
+from animat_cl.evolution import evolve, generation_row, next_generation, resume, run_generations
 from animat_cl.fitness import CASES, SWIM_CASES
 from animat_cl.runfile import RunFileError
 
@@ -316,6 +316,34 @@ def test_resume_in_several_steps_and_past_the_config(tmp_path, make_evaluator):
     assert_same_contents(contents(one), contents(steps))
 
 
+def test_generation_row_computes_the_statistics_by_hand():
+    cases = np.array(["swim", "too_small", "swim_cpg_unconnected", "diverged"], object)
+    off = es_mod.Population(["a", "b", "c", "d"], np.array([0.3, 0.1, 0.4, 0.2]), np.arange(4, dtype=np.uint64),
+                            np.array([-2.0, 597.0, 5.0, np.nan]), np.array([2.0, np.nan, 10.0, np.nan]), cases,
+                            np.array([30, 3, 40, 50]))
+    state = es_mod.ESState(1, off.take([0, 2]), np.random.default_rng(0))
+    row = generation_row(off, state, {"develop": 1.5, "build": 0.25, "swim": 2.0, "total": 4.0})
+    assert list(row) == [name for name, _, _ in runfile.GEN_SCALARS]
+    assert row == {"best_fitness": -2.0, "median_fitness": 301.0,  # NaN ranks as +inf: median of (-2, 5, 597, inf)
+                   "best_distance": 2.0, "swimmers": 2, "sigma_min": 0.1, "sigma_median": 0.25, "sigma_max": 0.4,
+                   "seconds_develop": 1.5, "seconds_build": 0.25, "seconds_swim": 2.0, "seconds_total": 4.0}
+    assert type(row["swimmers"]) is int and type(row["median_fitness"]) is float
+
+
+def test_append_refuses_a_row_without_every_statistic(tmp_path, make_evaluator):
+    cfg = tiny_config(generations=1)
+    path = tmp_path / "run.h5"
+    evolve(path, cfg, 1, evaluator=make_evaluator(cfg))
+    state = runfile.load_state(path)
+    nxt = es_mod.ESState(2, state.parents, state.rng)
+    row = generation_row(state.parents, nxt, {"develop": 0, "build": 0, "swim": 0, "total": 0})
+    del row["swimmers"]
+    before = sha(path)
+    with pytest.raises(ValueError, match="GEN_SCALARS"):
+        runfile.append_generation(path, state.parents, nxt, row)
+    assert sha(path) == before and leftovers(path) == []
+
+
 def test_append_refuses_a_state_that_does_not_follow_the_file(tmp_path, make_evaluator):
     cfg = tiny_config(generations=2)
     path = tmp_path / "run.h5"
@@ -325,7 +353,8 @@ def test_append_refuses_a_state_that_does_not_follow_the_file(tmp_path, make_eva
     off = state.parents  # any evaluated population
     before = sha(path)
     with pytest.raises(RunFileError, match="cannot append"):
-        runfile.append_generation(path, off, stale, {"develop": 0, "build": 0, "swim": 0, "total": 0})
+        runfile.append_generation(path, off, stale, generation_row(off, stale, {"develop": 0, "build": 0, "swim": 0,
+                                                                                "total": 0}))
     assert sha(path) == before and leftovers(path) == []
 
 
