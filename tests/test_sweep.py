@@ -185,7 +185,7 @@ def test_rerunning_a_finished_sweep_does_no_work(reference, capsys, monkeypatch)
     def no_cluster(*a, **k):
         raise AssertionError("a finished sweep started a cluster")
 
-    monkeypatch.setattr(sweep, "_local_cluster", no_cluster)
+    monkeypatch.setattr(sweep.cluster, "_local_cluster", no_cluster)
     events = []
     rows = sweep.run_sweep(reference["spec"], on_progress=events.append)
     assert len(rows) == len(reference["rows"])

@@ -1,0 +1,28 @@
+"""Parameter sweeps: many evolution runs on a Dask cluster (docs/sweeps.md).
+
+A sweep spec (TOML, or the same as a dict) names a base config, a list of
+seeds and a grid of ``"section.key"`` overrides; every (grid point, seed) is
+one evolution run with its own run file in the output folder, named after the
+point (``es.lam=300_dev.steps=9_seed1.h5``).  Each run is one Dask task that
+calls ``animat_cl.evolution`` (``evolve`` for a new file, ``resume`` for an
+existing one), so a run whose worker dies is resubmitted and continues from
+its last checkpoint, and running the same sweep again skips the finished runs
+and resumes the unfinished ones.
+
+Four modules, read in this order: ``spec`` (parse and plan, no Dask),
+``task`` (what a worker runs, under the run's lock), ``summary`` (the rows,
+CSV and table) and ``cluster`` (Dask execution and progress).
+``dask.distributed`` is an optional dependency (``pip install
+'animat-cl[sweep]'``) imported only by ``cluster`` when a sweep has work to do;
+loading and checking a spec (``load_spec``, ``plan``) works without it.
+"""
+
+from ..config import Config
+from .cluster import INSTALL_HINT, RETRIES, Progress, SweepError, default_workers, import_distributed, run_sweep
+from .spec import Run, Spec, SpecError, load_spec, plan
+from .summary import POINTS, SUMMARY, format_table, point_rows, run_row, write_csv
+from .task import check_existing, config_diff, run_task
+
+__all__ = ["Config", "INSTALL_HINT", "POINTS", "Progress", "RETRIES", "Run", "SUMMARY", "Spec", "SpecError",
+           "SweepError", "check_existing", "config_diff", "default_workers", "format_table", "import_distributed",
+           "load_spec", "plan", "point_rows", "run_row", "run_sweep", "run_task", "write_csv"]

@@ -1,0 +1,250 @@
+"""Running a sweep on Dask: the cluster, one task per run, progress, and the summary at the end.
+
+``dask.distributed`` is imported only here, and only when there is work to
+do: a sweep whose runs are all finished needs no cluster.
+"""
+
+from __future__ import annotations
+
+import os
+import queue
+import sys
+import uuid
+from pathlib import Path
+
+from .. import filesafe
+from ..errors import UserError
+from .spec import load_spec, plan
+from .summary import POINTS, SUMMARY, point_rows, run_row, write_csv
+from .task import check_existing, run_task
+
+INSTALL_HINT = "pip install 'animat-cl[sweep]'"
+RETRIES = 3
+
+
+class SweepError(RuntimeError):
+    """Some runs of a sweep failed (after Dask's retries); the others are done and summarised.
+
+    ``rows``: the summary rows of every run, as ``run_sweep`` returns them.
+    """
+
+    def __init__(self, message: str, rows: list | None = None):
+        super().__init__(message)
+        self.rows = rows or []
+
+
+def import_distributed():
+    """``dask.distributed``, or a ``UserError`` saying how to install it."""
+    try:
+        import distributed
+    except ImportError as e:
+        raise UserError(f"animat-cl sweep needs dask.distributed ({e}); install it with: {INSTALL_HINT}") from None
+    return distributed
+
+
+def default_workers() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+def _local_cluster(distributed, workers: int, dashboard_address=None):
+    # one task per process, and one PoCL thread per process: n workers on n cores
+    env = {var: os.environ.get(var, "1") for var in ("POCL_MAX_PTHREAD_COUNT", "POCL_CPU_MAX_CU_NUM")}
+    return distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                    dashboard_address=dashboard_address, env=env)
+
+
+def _connect(distributed, scheduler: str):
+    try:
+        if scheduler.endswith(".json") and Path(scheduler).is_file():
+            return distributed.Client(scheduler_file=scheduler)
+        return distributed.Client(scheduler)
+    except (OSError, TimeoutError, ValueError) as e:
+        raise UserError(f"cannot reach the Dask scheduler {scheduler}: {' '.join(str(e).split())}") from None
+
+
+class Progress:
+    """What the client knows of a running sweep, and tells: ``on_progress`` and the tqdm bar.
+
+    gens: generations on disk per run name; total: generations of the whole
+    sweep.  ``event`` takes a worker's start/generation event, ``finished``
+    a run's end; both pass the event on to ``notify`` and refresh the bar.
+    """
+
+    def __init__(self, gens: dict, total: int, notify=None, bar=None):
+        self.gens, self.total, self.bar = gens, total, bar
+        self.notify = notify or (lambda event: None)
+
+    def show(self) -> None:
+        if self.bar is not None:
+            self.bar.set_postfix_str(f"{sum(self.gens.values())}/{self.total} generations", refresh=False)
+            self.bar.refresh()
+
+    def event(self, ev: dict) -> None:
+        # events and results travel separately: an event may come after its task's result
+        if ev.get("event") == "generation":
+            self.gens[ev["run"]] = max(self.gens.get(ev["run"], 0), ev["generation"] + 1)
+        elif ev.get("event") == "start":
+            self.gens[ev["run"]] = max(self.gens.get(ev["run"], 0), ev["generations_done"])
+        self.notify(dict(ev))
+        self.show()
+
+    def finished(self, name: str, status: str, **fields) -> None:
+        """Run ``name`` ended with ``status`` (done, failed); ``fields`` go into the event."""
+        self.notify({"event": "finished", "run": name, "status": status, **fields})
+        if self.bar is not None:
+            self.bar.update(1)
+        self.show()
+
+
+def run_sweep(spec, out_dir=None, scheduler=None, workers=None, client=None, on_progress=None, device=None,
+              progress_bar=False, dashboard_address=None) -> list[dict]:
+    """Run a sweep; returns one summary row per run (and writes ``summary.csv``, ``summary-points.csv``).
+
+    ``spec``: a spec file or dict (``load_spec``); ``out_dir``: the run files'
+    folder (default for a file: next to it, named after its stem).  The
+    cluster: ``client`` (a ``distributed.Client`` you hold), else
+    ``scheduler`` (an address or a scheduler JSON file), else a new
+    ``LocalCluster`` of ``workers`` processes (default one per core).
+    ``on_progress(event)`` is called in this thread with dicts: ``start``
+    (a task began; ``generations_done`` it started from), ``generation``
+    (one generation is on disk), ``finished`` (``status``: ``done``,
+    ``skipped`` - complete before the sweep - or ``failed`` with ``error``).
+    Runs that fail after Dask's retries raise ``SweepError`` once the
+    others are done and the summary is written.
+    """
+    spec_obj = load_spec(spec)
+    runs = plan(spec_obj)
+    if out_dir is None:
+        if not isinstance(spec, (str, os.PathLike)):
+            raise UserError("run_sweep: out_dir is needed for a spec given as a dict")
+        out_dir = Path(spec).parent / Path(spec).stem
+    out_dir = Path(out_dir).resolve()
+    if out_dir.exists() and not out_dir.is_dir():
+        raise UserError(f"sweep output {out_dir} exists and is not a folder")
+    if scheduler is not None and workers is not None:
+        raise UserError("--workers is for the local cluster; a cluster at --scheduler has its own workers")
+    if workers is not None and workers < 1:
+        raise UserError(f"--workers must be at least 1, got {workers}")
+
+    # every existing file is checked before anything runs: another run's file stops the sweep
+    todo, finished = [], []
+    for run in runs:
+        path = out_dir / run.filename
+        done = check_existing(path, run) if path.exists() else 0
+        (finished if done >= run.config.es.generations else todo).append((run, done))
+    if todo:  # a read-only folder or run file fails here, not 4 times on the workers
+        filesafe.check_folder(out_dir, "sweep output folder")
+        for run, _ in todo:
+            if (out_dir / run.filename).exists():
+                filesafe.target(out_dir / run.filename)
+
+    gens = {run.name: min(done, run.config.es.generations) for run, done in todo + finished}
+    progress = Progress(gens, sum(run.config.es.generations for run in runs), on_progress)
+    failures, cluster, own_client = [], None, None
+    try:
+        if todo:  # the cluster first: a missing dask or an unreachable scheduler stops before any output
+            distributed = import_distributed()
+            if client is None:
+                if scheduler is not None:
+                    client = own_client = _connect(distributed, scheduler)
+                else:
+                    if device is not None:  # the local workers see this machine's devices: check it here
+                        from ..evaluator import choose_context
+
+                        choose_context(device)
+                    cluster = _local_cluster(distributed, workers or default_workers(), dashboard_address)
+                    client = own_client = distributed.Client(cluster)
+            out_dir.mkdir(parents=True, exist_ok=True)
+        if progress_bar:
+            from tqdm import tqdm
+
+            progress.bar = tqdm(total=len(runs), initial=len(finished), unit="run", file=sys.stderr,
+                                dynamic_ncols=True)
+        for run, done in finished:
+            progress.notify({"event": "finished", "run": run.name, "status": "skipped", "generations_done": done})
+        progress.show()
+        if todo:
+            failures = _run_on(client, distributed, todo, out_dir, device, progress)
+    finally:
+        if progress.bar is not None:
+            progress.bar.close()
+        if own_client is not None:
+            own_client.close()
+        if cluster is not None:
+            cluster.close()
+
+    rows = [run_row(out_dir / run.filename, run) for run in runs]
+    if out_dir.is_dir():
+        write_csv(out_dir / SUMMARY, rows)
+        write_csv(out_dir / POINTS, point_rows(rows, spec_obj.keys))
+    if failures:
+        by_error: dict = {}
+        for name, err in failures:
+            by_error.setdefault(err, []).append(name)
+        raise SweepError(f"{len(failures)} of {len(runs)} runs failed (the rest are done; run the sweep again "
+                         "to retry): " + "; ".join(f"{', '.join(names)}: {err}" for err, names in by_error.items()),
+                         rows)
+    return rows
+
+
+def _run_on(client, distributed, todo, out_dir: Path, device, progress: Progress) -> list:
+    """Submit the runs in ``todo`` and wait for them; returns ``[(name, error)]`` of the failed ones."""
+    topic = f"animat-cl-sweep-{uuid.uuid4().hex[:12]}"
+    tag = uuid.uuid4().hex[:8]
+    events: queue.Queue = queue.Queue()
+    client.subscribe_topic(topic, lambda ev: events.put(ev[1]))  # called on the client's event-loop thread
+    failures, futures = [], {}
+
+    def drain():
+        while True:
+            try:
+                progress.event(events.get_nowait())
+            except queue.Empty:
+                return
+
+    try:
+        for run, _ in todo:
+            fut = client.submit(run_task, str(out_dir / run.filename), run, device, topic,
+                                key=f"animat-cl-{run.name}-{tag}", retries=RETRIES, pure=False)
+            futures[fut.key] = (fut, run)
+        ac = distributed.as_completed([f for f, _ in futures.values()])
+        while not ac.is_empty():
+            batch = ac.next_batch(block=False)
+            if not batch:
+                try:  # wait for an event or a short while
+                    progress.event(events.get(timeout=0.25))
+                except queue.Empty:
+                    pass
+            drain()
+            for fut in batch:
+                run = futures[fut.key][1]
+                if fut.status == "finished":
+                    res = fut.result()
+                    progress.gens[run.name] = res["generations_done"]
+                    drain()
+                    progress.finished(run.name, "done", generations_done=res["generations_done"],
+                                      started_from=res["started_from"], seconds=res["seconds"])
+                else:
+                    try:
+                        exc = fut.exception()
+                        err = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+                    except Exception as e:  # cancelled
+                        err = f"{type(e).__name__}: {e}"
+                    failures.append((run.name, err))
+                    progress.finished(run.name, "failed", error=err)
+        drain()
+    except BaseException:
+        # Ctrl-C or an error here: stop what has not started; a running task stops with its
+        # worker (a local cluster) or finishes its run (a shared cluster), either way safely on disk
+        if futures:
+            client.cancel([f for f, _ in futures.values()])
+        raise
+    finally:
+        try:
+            client.unsubscribe_topic(topic)
+        except Exception:
+            pass
+    return failures

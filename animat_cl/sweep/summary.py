@@ -1,0 +1,95 @@
+"""The summary of a sweep: one row per run (from its run file), one per grid point, as CSV and as a table."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+from pathlib import Path
+
+from .spec import Run, _fmt_value
+
+SUMMARY = "summary.csv"
+POINTS = "summary-points.csv"
+
+
+def run_row(path, run: Run) -> dict:
+    """The summary row of one run, from its run file (the numbers of ``animat-cl info --json``)."""
+    from .. import runfile
+
+    row = {"run": run.filename, **dict(run.values), "seed": run.seed}
+    if not Path(path).exists():
+        return {**row, "generations": 0, "best_distance": math.nan, "best_fitness": math.nan,
+                "robust_mean": math.nan, "robust_sd": math.nan, "robust_seeds": 0, "seconds": 0.0}
+    info = runfile.read_info(path)
+    h = info.history
+    last = info.generations_done - 1
+    r = info.robust or {"mean": math.nan, "sd": math.nan, "seeds": 0}
+    return {**row, "generations": info.generations_done,
+            "best_distance": float(h["best_distance"][last]) if last >= 0 else math.nan,
+            "best_fitness": float(h["best_fitness"][last]) if last >= 0 else math.nan,
+            "robust_mean": r["mean"], "robust_sd": r["sd"], "robust_seeds": r["seeds"],
+            "seconds": math.fsum(float(x) for x in h["seconds_total"])}
+
+
+def point_rows(rows: list[dict], keys) -> list[dict]:
+    """Per grid point: seeds, how many best parents swam, mean and std (ddof 1) of the last best distance
+    and of the runs' robust means (the final best's many-seed mean, runfile.ROBUST_ATTRS)."""
+    groups: dict = {}
+    for r in rows:
+        groups.setdefault(tuple(r[k] for k in keys), []).append(r)
+    out = []
+    for vals, rs in groups.items():
+        d = [r["best_distance"] for r in rs if not math.isnan(r["best_distance"])]
+        mean, std = _mean_std(d)
+        robust_mean, robust_std = _mean_std([r["robust_mean"] for r in rs if not math.isnan(r["robust_mean"])])
+        out.append({**dict(zip(keys, vals)), "seeds": len(rs), "swum": len(d),
+                    "generations": min(r["generations"] for r in rs),
+                    "mean_best_distance": mean, "std_best_distance": std,
+                    "mean_robust_mean": robust_mean, "std_robust_mean": robust_std})
+    return out
+
+
+def _mean_std(d: list) -> tuple[float, float]:
+    """Mean and sample std (ddof 1) of a list; NaN where undefined."""
+    mean = math.fsum(d) / len(d) if d else math.nan
+    std = math.sqrt(math.fsum((x - mean) ** 2 for x in d) / (len(d) - 1)) if len(d) > 1 else math.nan
+    return mean, std
+
+
+def _csv_value(v) -> str:
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else repr(v)
+    return _fmt_value(v)
+
+
+def write_csv(path, rows: list[dict]) -> None:
+    """``rows`` as CSV (floats in full precision, NaN as ``nan``), written atomically."""
+    path = Path(path)
+    buf = io.StringIO()
+    if rows:
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(list(rows[0]))
+        for r in rows:
+            w.writerow([_csv_value(v) for v in r.values()])
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(buf.getvalue())
+    os.replace(tmp, path)
+
+
+def _num(v) -> str:
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else f"{v:.4g}"
+    return _fmt_value(v)
+
+
+def format_table(rows: list[dict]) -> str:
+    """Rows as an aligned text table."""
+    if not rows:
+        return "(no runs)"
+    cols = list(rows[0])
+    cells = [[_num(r[c]) for c in cols] for r in rows]
+    width = [max(len(c), *(len(x[i]) for x in cells)) for i, c in enumerate(cols)]
+    line = (lambda xs: "  ".join(x.rjust(w) for x, w in zip(xs, width)).rstrip())
+    return "\n".join([line(cols), line(["-" * w for w in width])] + [line(x) for x in cells])
