@@ -4,10 +4,15 @@ swims, and small fixed bodies.
 
 Every kernel test takes the session fixture ``device`` (directly or through
 ``make_evaluator``), so it is run once per device that
-``animat_cl.evaluator.list_devices()`` reports.
+``animat_cl.evaluator.list_devices()`` reports, or, with ``PYOPENCL_TEST``
+set, once per device it names, in pyopencl's own syntax (``PYOPENCL_TEST=0:0``,
+``"portable"``, ``"0:0,1;nvidia"``; ``pyopencl.tools.get_test_platforms_and_devices``).
+Tests that pick no device (the CLI's, say) use PYOPENCL_CTX or PoCL as ever.
 """
 
 from __future__ import annotations
+
+import os
 
 import numpy as np
 import pytest
@@ -19,8 +24,21 @@ from animat_cl.synthetic import blob_body
 
 from helpers import bowtie_body, config_with, hanging_body
 
+
+
+def _test_devices() -> list:
+    """``[(label, device)]`` to run the kernel tests on: all, or those PYOPENCL_TEST names, in its order."""
+    devices = list_devices()
+    if not os.environ.get("PYOPENCL_TEST"):
+        return devices
+    from pyopencl.tools import get_test_platforms_and_devices  # a bad value raises: no silent fallback
+
+    label = {dev: text for text, dev in devices}
+    return [(label[dev], dev) for _, devs in get_test_platforms_and_devices() for dev in devs]
+
+
 try:
-    _DEVICES = list_devices()
+    _DEVICES = _test_devices()
 except ImportError:  # pyopencl missing: the pure-Python tests still run
     _DEVICES = []
 if _DEVICES:
