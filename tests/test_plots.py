@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -145,3 +148,17 @@ def test_phase_shifts_of_known_oscillators():
         want = np.angle(np.exp(1j * (want - want[0])))
         assert np.allclose(np.exp(1j * got), np.exp(1j * want), atol=1e-9)
         assert np.all(got > -np.pi) and np.all(got <= np.pi)
+
+
+def test_plots_leave_matplotlib_global_state_alone(run, tmp_path):
+    """``import animat_cl`` loads no matplotlib; drawing sets no backend and never starts pyplot."""
+    code = ("import sys, animat_cl, animat_cl.cli, animat_cl.evolution, animat_cl.replay, animat_cl.sweep\n"
+            "assert 'matplotlib' not in sys.modules, 'animat_cl imported matplotlib'\n"
+            "import matplotlib, animat_cl.plots as p\n"
+            f"p.plot_runs([{str(run)!r}], out_dir={str(tmp_path)!r}, frames=3)\n"
+            "assert 'matplotlib.pyplot' not in sys.modules, 'plots started pyplot'\n"
+            "assert matplotlib.rcParams._get_backend_or_none() is None, 'plots chose a global backend'\n")
+    env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, env=env)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "fitness.png").is_file()
