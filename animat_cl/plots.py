@@ -25,7 +25,7 @@ from matplotlib.lines import Line2D
 
 from . import runfile
 from .errors import UserError
-from .replay import (ROLES, Individual, development_steps, load_individual, phase_shifts, trajectory,
+from .replay import (ROLES, Frames, Individual, development_steps, load_individual, phase_shifts, trajectory,
                      valid_frames)
 from .replay import MAX_RECORDS, record_every  # noqa: F401 (they lived here first)
 
@@ -190,11 +190,9 @@ def _n_cells(n: int) -> str:
     return f"{n} cell" + "s" * (n != 1)
 
 
-def plot_swimming(ind: Individual, traj, config, path: Path, n_snap: int = 6) -> Path:
+def plot_swimming(ind: Individual, frames: Frames, config, path: Path, n_snap: int = 6) -> Path:
     """Fig. 8: outlines along the centre-of-mass path, D(t), and the body at ``n_snap`` times."""
-    T = valid_frames(traj)
-    pos, t = traj.positions[:T], traj.t[:T]
-    com = pos.mean(axis=1)
+    pos, t, com, T = frames.positions, frames.t, frames.com, len(frames.t)
     snaps = np.linspace(0, T - 1, n_snap).round().astype(int)
     fig = _figure(figsize=(10, 9.5))
     gs = fig.add_gridspec(3, 3, height_ratios=(1.1, 1, 1), hspace=0.35, wspace=0.3,
@@ -233,7 +231,7 @@ def plot_swimming(ind: Individual, traj, config, path: Path, n_snap: int = 6) ->
         _frame(ax, *_around(com[i], half), 0.0, aspect=1.0)
         ax.set_title(f"t = {t[i]:.0f}", fontsize=9, color=cmap(k / max(n_snap - 1, 1)))
         ax.tick_params(labelsize=7)
-    note = ", DIVERGED" if traj.diverged else ""
+    note = ", DIVERGED" if frames.diverged else ""
     fig.suptitle(f"swim of the best individual of generation {ind.generation} (stored distance "
                  f"{ind.distance:.2f}{note}, body units)\nblack: cells, blue: CPGs, grey: springs, red: muscles, "
                  "orange: centre-of-mass path", fontsize=10)
@@ -244,12 +242,10 @@ def _writer(path: Path):
     return animation.FFMpegWriter(fps=10) if path.suffix == ".mp4" else animation.PillowWriter(fps=10)
 
 
-def write_animation(ind: Individual, traj, config, path: Path, frames: int) -> Path:
+def write_animation(ind: Individual, swim: Frames, config, path: Path, frames: int) -> Path:
     """The swim as ``frames`` frames (GIF via Pillow, or MP4 via ffmpeg): the whole path,
     and when the body moves farther than its own size a close-up following its centre of mass."""
-    T = valid_frames(traj)
-    pos, t = traj.positions[:T], traj.t[:T]
-    com = pos.mean(axis=1)
+    pos, t, com, T = swim.positions, swim.t, swim.com, len(swim.t)
     idx = np.linspace(0, T - 1, frames).round().astype(int)
     half = np.abs(pos[idx] - com[idx, None]).max() + 1.5
     follow = np.ptp(com, axis=0).max() > half
@@ -298,10 +294,9 @@ def _message_animation(path: Path, text: str, frames: int) -> Path:
     return path
 
 
-def plot_cpg(ind: Individual, traj, path: Path) -> Path:
+def plot_cpg(ind: Individual, frames: Frames, path: Path) -> Path:
     """Fig. 10: (a) u_i(t), v_i(t) of every CPG; (b) every neuron's phase shift relative to u_1."""
-    T = valid_frames(traj)
-    t, cpg = traj.t[:T], traj.cpg[:T]
+    t, cpg = frames.t, frames.cpg
     k = cpg.shape[1]
     fig, (a, b) = _figure(2, 1, figsize=(10, 7), height_ratios=(1.3, 1))
     for i in range(k):
@@ -401,7 +396,7 @@ def plot_runs(paths: list, out_dir=None, generations: list[int] | None = None, d
     inds = [load_individual(paths[0], cfg, g, record=g == last) for g in _generations(generations, last + 1)]
     best = inds[-1] if inds[-1].generation == last else load_individual(paths[0], cfg, last, record=True)
     # swim before writing anything: a bad device then leaves no half-written folder
-    traj = trajectory(best, cfg, device=device) if best.swims else None
+    swim = valid_frames(trajectory(best, cfg, device=device)) if best.swims else None
     out = Path(out_dir) if out_dir is not None else paths[0].parent
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -411,10 +406,10 @@ def plot_runs(paths: list, out_dir=None, generations: list[int] | None = None, d
                "morphology": plot_morphology(inds, cfg, out / "morphology.png"),
                "development": plot_development(best, cfg, out / "development.png")}
     anim = out / ("swim.mp4" if animation.FFMpegWriter.isAvailable() else "swim.gif")
-    if traj is not None:
-        written["swimming"] = plot_swimming(best, traj, cfg, out / "swimming.png")
-        written["swim"] = write_animation(best, traj, cfg, anim, frames)
-        written["cpg"] = plot_cpg(best, traj, out / "cpg.png")
+    if swim is not None:
+        written["swimming"] = plot_swimming(best, swim, cfg, out / "swimming.png")
+        written["swim"] = write_animation(best, swim, cfg, anim, frames)
+        written["cpg"] = plot_cpg(best, swim, out / "cpg.png")
         written["orientation"] = plot_orientation(best, cfg, out / "orientation.png")
     else:
         why = f"{NO_SWIMMER}\n(best of generation {last}: {best.case})"

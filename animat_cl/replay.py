@@ -103,10 +103,24 @@ def trajectory(ind: Individual, config: Config, evaluator=None, device=None):
     return evaluator.simulate(ind.body, record_every(config.swim.n_steps))
 
 
-def valid_frames(traj) -> int:
-    """Frames of ``traj`` before a divergence (all positions finite); at least one."""
+@dataclass
+class Frames:
+    """The frames of a ``Trajectory`` before a divergence (at least one): t (T,), positions
+    (T, n, 2), cpg (T, k, 2), com (T, 2) the centre of mass; diverged as the trajectory's."""
+
+    t: np.ndarray
+    positions: np.ndarray
+    cpg: np.ndarray
+    com: np.ndarray
+    diverged: bool
+
+
+def valid_frames(traj) -> Frames:
+    """The frames of ``traj`` (an ``evaluator.Trajectory``) whose positions are all finite."""
     ok = np.all(np.isfinite(traj.positions), axis=(1, 2))
-    return max(int(np.argmin(ok)) if not ok.all() else len(ok), 1)
+    T = max(int(np.argmin(ok)) if not ok.all() else len(ok), 1)
+    pos = traj.positions[:T]
+    return Frames(traj.t[:T], pos, traj.cpg[:T], pos.mean(axis=1), traj.diverged)
 
 
 # What a cell does in a developmental step (Fig. 7); it takes the first that applies.
