@@ -183,8 +183,7 @@ def _replay(args) -> int:
     evaluator = Evaluator(config, device=args.device)
     stored, recomputed = ind.distance, replay.swim_distance(ind, evaluator)
     same = (math.isnan(stored) and math.isnan(recomputed)) or stored == recomputed
-    case = ind.case
-    out = {"generation": gen, "case": case, "stored_fitness": ind.fitness,
+    out = {"generation": gen, "case": ind.case, "stored_fitness": ind.fitness,
            "stored_distance": None if math.isnan(stored) else stored,
            "recomputed_distance": None if math.isnan(recomputed) else recomputed, "identical": same}
     if args.seeds:
@@ -194,7 +193,7 @@ def _replay(args) -> int:
     if args.json:
         print(json.dumps(out))
         return 0
-    print(f"generation {gen}: case {case}, stored distance {_num(stored)}, recomputed {_num(recomputed)}"
+    print(f"generation {gen}: case {ind.case}, stored distance {_num(stored)}, recomputed {_num(recomputed)}"
           f" ({'identical' if same else 'DIFFERENT'})")
     if args.seeds:
         swum = int(np.isfinite(r.distances).sum())

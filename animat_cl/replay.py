@@ -1,10 +1,11 @@
 """Re-developing and re-swimming stored individuals: what ``animat-cl replay`` and the figures need.
 
 ``load_individual`` re-develops and rebuilds the stored best of a generation
-(``Individual``), ``distance`` re-swims it as the fitness function did, and
-``trajectory`` re-simulates it with recorded frames; ``phase_shifts``
-reads the CPG phases off a trajectory (Fig. 10).  ``plots`` draws these;
-nothing here imports matplotlib.
+(``Individual``), ``swim_distance`` re-swims it as the fitness function did,
+``trajectory`` re-simulates it with recorded frames (``valid_frames``: those
+before a divergence).  ``development_steps`` reads what each cell did in each
+developmental step (Fig. 7), ``phase_shifts`` the CPG phases (Fig. 10).
+``plots`` draws these; nothing here imports matplotlib.
 
 An individual's distance is a random variable of its eval seed: the seed
 draws its Eq. (9) links and its initial CPG phases, while development and
@@ -26,6 +27,7 @@ from . import runfile
 from .body import Body
 from .config import Config
 from .development import Embryo, develop
+from .genome import Genome
 from .fitness import SWIM_CASES, build_body, classify
 from .morphology import BodyInfo, build
 
@@ -45,7 +47,7 @@ class Individual:
     """
 
     generation: int
-    genome: object
+    genome: Genome
     seed: int
     fitness: float
     distance: float
