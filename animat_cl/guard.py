@@ -21,7 +21,7 @@ import numpy as np
 
 from .config import Config
 from .es import rank
-from .fitness import SWIM_CASES, Assessment, case_fitness
+from .fitness import DIVERGED, SWIM_CASES, Assessment, case_fitness
 
 ORDER = {"semi-implicit-euler": 1, "midpoint": 2, "rk4": 4}  # global order of each integrator
 MAX_ROUNDS = 8  # candidate rounds; each round only swims candidates not yet checked
@@ -71,7 +71,7 @@ def guard(a: Assessment, n_offspring: int, config: Config, evaluator) -> tuple[A
         err = coarse_error(dist[todo], res.distance, f.guard_refine, order)
         for i, d_fine, bad, e in zip(todo, res.distance, res.diverged, err):
             if bad:  # the finer step blew up: the coarse value cannot be trusted
-                case[i], dist[i] = "diverged", np.nan
+                case[i], dist[i] = DIVERGED, np.nan
             elif e > f.guard_tolerance:
                 dist[i] = min(dist[i], d_fine)
             else:

@@ -227,17 +227,17 @@ def test_full_disk_is_one_line_and_keeps_the_last_generation(run_copy, capsys, m
 @needs_device
 def test_a_real_write_error_in_a_subprocess_is_one_line(run_copy):
     # RLIMIT_FSIZE makes the kernel refuse the write of the grown file (EFBIG), as a full disk would;
-    # set once the OpenCL program is built (its compiler writes files too)
+    # set at the first run-file write, once every OpenCL program is built (its compiler writes files too)
     limit = os.path.getsize(run_copy) + 1000
     code = ("import resource, signal, sys\n"
-            "from animat_cl import evaluator\n"
+            "from animat_cl import runfile\n"
             "from animat_cl.cli import main\n"
-            "build = evaluator.Evaluator.__init__\n"
-            "def init(self, *args, **kwargs):\n"
-            "    build(self, *args, **kwargs)\n"
+            "append = runfile.append_generation\n"
+            "def limited(*args, **kwargs):\n"
             "    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)\n"
             f"    resource.setrlimit(resource.RLIMIT_FSIZE, ({limit}, {limit}))\n"
-            "evaluator.Evaluator.__init__ = init\n"
+            "    return append(*args, **kwargs)\n"
+            "runfile.append_generation = limited\n"
             f"sys.exit(main(['resume', {str(run_copy)!r}, '--generations', '40', '--quiet']))\n")
     before_done = runfile.read_info(run_copy).generations_done
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
