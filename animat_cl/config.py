@@ -30,6 +30,8 @@ INTEGRATORS = ("semi-implicit-euler", "midpoint", "rk4")
 PRECISIONS = ("float64", "float32")
 REST_MODES = ("stress-free", "normal")
 STROKES = ("bounded", "relative")
+MATERNAL_X = ("linear", "mirrored")
+DIVISIONS = ("absolute", "mirrored")
 # the kernel counts integrator steps in a signed 32-bit int
 MAX_STEPS = 2**31 - 1
 
@@ -43,6 +45,9 @@ LEGACY = {
     "body.stroke": "relative",         # stroke proportional to the rest length
     "es.reevaluate": False,            # elitists keep their first draw (issue "Trustworthy fitness")
     "fitness.guard": False,            # no convergence guard (issue "Trustworthy fitness")
+    "dev.maternal_x": "linear",        # the paper's cues (issue 14: these three are also the defaults)
+    "dev.division": "absolute",
+    "dev.founders": 1,
 }
 
 
@@ -212,6 +217,14 @@ class DevConfig(_Section):
     cell_radius: float = _f(1.0, "developmental cell radius r_dev (neighbours settle about 1.9 apart)", lo=0.0, lo_open=True)
     maternal_x_affinity: float = _f(0.25, "affinity of the maternal gradient m_x = x / width", lo=0.0, hi=1.0)
     maternal_y_affinity: float = _f(0.75, "affinity of the maternal gradient m_y = y / height", lo=0.0, hi=1.0)
+    maternal_x: str = _f("linear", "'linear': m_x = x / width (paper); 'mirrored': m_x = |x - c| / c with c = "
+                         "(width - 1) / 2, the same cue on both sides of the midline (docs/analysis.md)",
+                         choices=MATERNAL_X)
+    division: str = _f("absolute", "'absolute': the daughter goes in direction 2 pi a (paper); 'mirrored': left of "
+                       "the midline x = (width - 1) / 2 in the mirror image of that direction (docs/analysis.md)",
+                       choices=DIVISIONS)
+    founders: int = _f(1, "1: one cell at (width / 2, height / 2) (paper); 2: a pair r_dev apart across the "
+                       "midline x = (width - 1) / 2 at height / 2, as if the first division were left-right", lo=1, hi=2)
     relax_substeps: int = _f(5, "overdamped relaxation substeps per developmental step", lo=0)
     relax_rate: float = _f(0.2, "relaxation step x += rate * F (0.2 is at the stability limit)", lo=0.0)
     repulsion: float = _f(1.0, "repulsion strength: repulsion * (2 r_dev - d) for d < 2 r_dev", lo=0.0)

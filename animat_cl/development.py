@@ -6,6 +6,12 @@ removed, the survivors produce TFs (Eq. 8), divide and become CPGs; 4. the
 external fields get the deposit, diffuse, decay and are clipped to [0, 1],
 internal stores decay and are clipped; 5. mechanical relaxation.
 Development is deterministic: it draws no random number.
+
+Symmetry options (docs/analysis.md): ``dev.maternal_x = "mirrored"`` makes
+the x cue |x - c| / c about the midline c = (W - 1) / 2 of the area,
+``dev.division = "mirrored"`` mirrors the division direction of cells left
+of the midline, ``dev.founders = 2`` starts from a pair across it.  All
+three together keep an embryo mirror-symmetric about x = c (up to round-off).
 """
 
 from __future__ import annotations
@@ -36,6 +42,7 @@ class Embryo:
     fields           (m - 2, W, H) float64  external concentration of each non-maternal species
     width, height    int             grid size
     history          list of dicts or None  with record=True, one dict per step (see ``develop``)
+    maternal_x       str             ``dev.maternal_x`` the cells sensed: "linear" or "mirrored"
     """
 
     positions: np.ndarray
@@ -46,6 +53,7 @@ class Embryo:
     width: int
     height: int
     history: list | None = field(default=None)
+    maternal_x: str = "linear"
 
     @property
     def n_cells(self) -> int:
@@ -54,16 +62,43 @@ class Embryo:
     def gradient(self, species: int, points: np.ndarray) -> np.ndarray:
         """(p, 2) spatial gradient of ``species`` at ``points`` (grid units).
 
-        Maternal species are exact: m_x = x / W has gradient (1/W, 0), m_y = y / H
+        Maternal species are exact: m_x = x / W has gradient (1/W, 0) (mirrored:
+        |x - c| / c has (sign(x - c) / c, 0), c = (W - 1) / 2), m_y = y / H
         has (0, 1/H).  Others: the grid's central difference, bilinearly
         interpolated (MODEL.md section 5).
         """
         points = np.asarray(points, float).reshape(-1, 2)
         if species == 0:
+            if self.maternal_x == "mirrored":
+                c = midline(self.width)
+                return np.column_stack([np.sign(points[:, 0] - c) / c, np.zeros(len(points))])
             return np.tile([1.0 / self.width, 0.0], (len(points), 1))
         if species == 1:
             return np.tile([0.0, 1.0 / self.height], (len(points), 1))
         return gradient_at(self.fields[species - 2], points)
+
+
+def midline(width: int) -> float:
+    """x of the area's mirror line, grid units: grid points i and W - 1 - i are mirror images."""
+    return (width - 1) / 2.0
+
+
+def maternal_x(x: np.ndarray, config: Config) -> np.ndarray:
+    """(n,) the m_x cells at x sense: x / W (paper) or |x - c| / c (``dev.maternal_x = "mirrored"``)."""
+    d_ = config.dev
+    if d_.maternal_x == "mirrored":
+        c = midline(d_.width)
+        return np.abs(x - c) / c
+    return x / d_.width
+
+
+def founders(config: Config) -> np.ndarray:
+    """(f, 2) the first cells: the centre (paper), or a pair r_dev apart across the midline."""
+    d_ = config.dev
+    if d_.founders == 2:
+        c = midline(d_.width)
+        return np.array([[c - d_.cell_radius / 2, d_.height / 2.0], [c + d_.cell_radius / 2, d_.height / 2.0]])
+    return np.array([[d_.width / 2.0, d_.height / 2.0]])
 
 
 def relax(pos: np.ndarray, config: Config) -> np.ndarray:
@@ -111,7 +146,7 @@ def clip_to_area(pos: np.ndarray, config: Config) -> np.ndarray:
 
 
 def develop(genome: Genome, config: Config | None = None, *, record: bool = False) -> Embryo:
-    """Grow an embryo from one cell at the centre of the grid (MODEL.md section 4).
+    """Grow an embryo from one cell at the centre of the grid (MODEL.md section 4; two with ``dev.founders = 2``).
 
     Development draws no random number: the genome alone decides the embryo
     (the eval seed enters at body building).  With ``record=True``,
@@ -124,10 +159,10 @@ def develop(genome: Genome, config: Config | None = None, *, record: bool = Fals
     W, H = d_.width, d_.height
     grn = GRN.from_genome(genome, config)
     T = grn.n_species - 2
-    pos = np.array([[W / 2.0, H / 2.0]])
-    internal = np.zeros((1, T))
-    is_cpg = np.zeros(1, bool)
-    neuron = np.full((1, 4), np.nan)
+    pos = founders(config)
+    internal = np.zeros((len(pos), T))
+    is_cpg = np.zeros(len(pos), bool)
+    neuron = np.full((len(pos), 4), np.nan)
     fields = np.zeros((T, W, H))
     history = [] if record else None
     box = None  # grid box (lo, hi) outside which every external field is zero
@@ -137,7 +172,7 @@ def develop(genome: Genome, config: Config | None = None, *, record: bool = Fals
             break
         # 1. sense: min(1, internal + external); maternal gradients are external only
         conc = np.empty((n, grn.n_species))
-        conc[:, 0] = pos[:, 0] / W
+        conc[:, 0] = maternal_x(pos[:, 0], config)
         conc[:, 1] = pos[:, 1] / H
         if T:
             conc[:, 2:] = np.minimum(1.0, internal + sample(fields, pos))
@@ -166,7 +201,10 @@ def develop(genome: Genome, config: Config | None = None, *, record: bool = Fals
         is_cpg = is_cpg[alive] | nb
         mothers = np.flatnonzero(divide[alive])
         angle = 2.0 * np.pi * grn.div_angle[div_unit[alive][mothers]]
-        daughters = pos_a[mothers] + d_.cell_radius * np.column_stack([np.cos(angle), np.sin(angle)])
+        step = np.column_stack([np.cos(angle), np.sin(angle)])
+        if d_.division == "mirrored":  # left of the midline: the mirror image of the direction
+            step[:, 0] = np.where(pos_a[mothers, 0] < midline(W), -step[:, 0], step[:, 0])
+        daughters = pos_a[mothers] + d_.cell_radius * step
         # 4. fields: deposit, diffuse, decay, clip; internal stores: decay, clip
         if T:
             deposit(fields, pos_a, grn.tf_pext * produced)
@@ -187,4 +225,4 @@ def develop(genome: Genome, config: Config | None = None, *, record: bool = Fals
         neuron = np.concatenate([neuron, np.full((len(mothers), 4), np.nan)])
         # 5. mechanics
         pos = relax(pos, config)
-    return Embryo(pos, is_cpg, neuron, grn.species_affinity, fields, W, H, history)
+    return Embryo(pos, is_cpg, neuron, grn.species_affinity, fields, W, H, history, d_.maternal_x)
