@@ -1,4 +1,4 @@
-"""The ``animat-cl`` command line: evolve, resume, info, replay, plot, sweep, devices, config.
+"""The ``animat-cl`` command line: evolve, resume, info, replay, plot, sweep, analyze, devices, config.
 
 Errors a user can cause (bad config or value, unknown device, missing,
 truncated, corrupt, damaged, read-only or busy run file, existing output)
@@ -20,7 +20,7 @@ import threading
 
 import numpy as np
 
-from . import __version__
+from . import __version__, cli_analyze
 from .config import Config, field_docs
 from .errors import UserError
 
@@ -336,6 +336,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--device", help="OpenCL device of every run (default: each worker's PYOPENCL_CTX or PoCL)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_sweep)
+
+    cli_analyze.add_parser(sub)
 
     p = sub.add_parser("devices", help="list the OpenCL devices (for --device / PYOPENCL_CTX)")
     p.add_argument("--json", action="store_true")
