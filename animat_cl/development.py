@@ -10,6 +10,7 @@ Development is deterministic: it draws no random number.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -66,6 +67,14 @@ class Embryo:
         return gradient_at(self.fields[species - 2], points)
 
 
+@functools.lru_cache(maxsize=ALL_PAIRS_BELOW)
+def _all_pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``np.triu_indices(n, 1)``, read-only and made once per n (relaxation asks for it every step)."""
+    i, j = np.triu_indices(n, 1)
+    i.flags.writeable = j.flags.writeable = False
+    return i, j
+
+
 def relax(pos: np.ndarray, config: Config) -> np.ndarray:
     """Overdamped relaxation, ``dev.relax_substeps`` steps of x += rate * F.
 
@@ -86,7 +95,7 @@ def relax(pos: np.ndarray, config: Config) -> np.ndarray:
     for _ in range(d_.relax_substeps):
         if n < ALL_PAIRS_BELOW:
             if built is None:
-                i, j = np.triu_indices(n, 1)
+                i, j = _all_pairs(n)
                 built = True
         elif built is None or np.max(np.hypot(x - built[0], y - built[1])) > VERLET_SKIN / 2:
             built = (x.copy(), y.copy())
@@ -100,8 +109,10 @@ def relax(pos: np.ndarray, config: Config) -> np.ndarray:
         mag = np.where(safe < contact, -d_.repulsion * (contact - safe), d_.attraction * q * np.exp(-q))
         mag = np.where(near, mag / safe, 0.0)  # force on i, towards j when attracting
         fx, fy = dx * mag, dy * mag
-        x = np.clip(x + d_.relax_rate * (np.bincount(i, fx, n) - np.bincount(j, fx, n)), 0, d_.width - 1)
-        y = np.clip(y + d_.relax_rate * (np.bincount(i, fy, n) - np.bincount(j, fy, n)), 0, d_.height - 1)
+        # minimum(maximum(...)) is np.clip's result, at a fraction of its call overhead
+        x = np.minimum(np.maximum(x + d_.relax_rate * (np.bincount(i, fx, n) - np.bincount(j, fx, n)), 0), d_.width - 1)
+        y = np.minimum(np.maximum(y + d_.relax_rate * (np.bincount(i, fy, n) - np.bincount(j, fy, n)), 0),
+                       d_.height - 1)
     return np.column_stack([x, y])
 
 

@@ -46,19 +46,19 @@ def deposit(fields: np.ndarray, points: np.ndarray, amounts: np.ndarray) -> None
     base = i0 * H + j0
     idx = np.concatenate([base, base + H, base + 1, base + H + 1])      # (4p,) corners
     wt = w.T.reshape(-1)                                                 # same order
-    species = np.arange(m) * (W * H)
-    flat_idx = (species[None, :] + idx[:, None]).ravel()                 # (4p * m,)
-    vals = (np.tile(amounts, (4, 1)) * wt[:, None]).ravel()
-    # bincount over the touched points only: each point's sum is added up in
-    # the same order as a full-grid bincount, so the result is bit-identical,
-    # without building and adding a whole (m, W, H) array per step
-    points, slot = np.unique(flat_idx, return_inverse=True)
-    sums = np.bincount(slot.ravel(), weights=vals, minlength=len(points))
-    if fields.flags.c_contiguous:
-        flat = fields.reshape(-1)  # a view: the update lands in fields
-        flat[points] += sums
+    vals = (np.tile(amounts, (4, 1)) * wt[:, None]).ravel()              # (4p * m,) corner-major
+    # Sum the contributions per touched point and species first, then add the
+    # sums: each sum is built in the same order as a full-grid bincount would
+    # (corner entries in order), so the result is bit-identical to
+    # fields += bincount(...) without building a whole (m, W, H) array.
+    points, slot = np.unique(idx, return_inverse=True)
+    compact = (slot.reshape(-1)[:, None] * m + np.arange(m)[None, :]).ravel()
+    sums = np.bincount(compact, weights=vals, minlength=len(points) * m).reshape(len(points), m)
+    view = fields.reshape(m, W * H)
+    if np.shares_memory(view, fields):  # contiguous: a view, so the update lands in fields
+        view[:, points] += sums.T
     else:
-        np.put(fields, points, fields.flat[points] + sums)
+        fields[:, points // H, points % H] += sums.T
 
 
 def diffuse(fields: np.ndarray, rates: np.ndarray) -> np.ndarray:
@@ -67,7 +67,11 @@ def diffuse(fields: np.ndarray, rates: np.ndarray) -> np.ndarray:
     fields (m, W, H), rates (m,) in [0, 1] (stable there).  Zero flux: a
     missing neighbour counts as the point itself.
     """
-    p = np.pad(fields, ((0, 0), (1, 1), (1, 1)), mode="edge")
+    m, W, H = fields.shape
+    p = np.empty((m, W + 2, H + 2))  # edge padding by hand (np.pad is slow); corners are never read
+    p[:, 1:-1, 1:-1] = fields
+    p[:, 0, 1:-1], p[:, -1, 1:-1] = fields[:, 0], fields[:, -1]
+    p[:, 1:-1, 0], p[:, 1:-1, -1] = fields[:, :, 0], fields[:, :, -1]
     lap = p[:, :-2, 1:-1] + p[:, 2:, 1:-1] + p[:, 1:-1, :-2] + p[:, 1:-1, 2:] - 4 * fields
     return fields + (rates / 4.0)[:, None, None] * lap
 

@@ -131,7 +131,9 @@ def main():
     ap.add_argument("run", nargs="?", default=str(REFERENCE))
     ap.add_argument("--legacy", action="store_true", help="the run file's own config, not today's defaults")
     ap.add_argument("--repeat", type=int, default=2, help="generations timed; the fastest is reported")
-    ap.add_argument("--workers", type=int, default=None, help="development processes (default: assess's)")
+    ap.add_argument("--workers", type=int, default=os.cpu_count(),
+                    help="development processes, as `animat-cl evolve` uses (default: one per core; "
+                         "an animat_cl without the pool develops on one core)")
     ap.add_argument("--device", default=None)
     ap.add_argument("--no-split", action="store_true", help="skip the springs/drag/coupling split")
     ap.add_argument("--synthetic", type=int, default=300, help="synthetic bodies (0: skip)")

@@ -136,11 +136,13 @@ static void cpg_rhs(const body_t *B, global const real *restrict c, global real 
         gu[i] = -q * u - R(OMEGA) * v;  /* uncoupled: the oscillators stay on their limit cycle */
         gv[i] = R(OMEGA) * u - q * v;
     }
-    return;
-#endif
+    if (k >= 0)
+        return;
+#else
         gu[i] = -q * u - R(OMEGA) * v - R(CPG_K) * B->deg[i] * u;
         gv[i] = R(OMEGA) * u - q * v - R(CPG_K) * B->deg[i] * v;
     }
+#endif
     int j = 0;
     if (!B->has_phase) {
         for (; j + 4 <= k; j += 4) {
@@ -314,31 +316,46 @@ __kernel void swim(const int n_bodies, const int n_steps, const int record_every
             forces(&B, xin, vin, F);
             cpg_rhs(&B, cin, g);
             const real w = W[st];
+            /* One output array per loop: a loop writing several arrays
+             * that LLVM cannot prove apart needs more run-time alias checks
+             * than it allows, and stayed scalar (perf on PoCL 3.0).  Each
+             * element's arithmetic is unchanged, so results are bit for bit
+             * those of the joint loop. */
+            global const real *restrict vin_ = vin;
             if (st + 1 < N_STAGES) {
                 const real h = R(DT) * A[st + 1];
-                for (int i = 0; i < 2 * n; ++i) {
-                    const real kx = vin[i], kv = F[i] * R(INV_MASS);
-                    acx[i] = (st ? acx[i] : R(0)) + w * kx;
-                    acx[2 * n + i] = (st ? acx[2 * n + i] : R(0)) + w * kv;
-                    xout[i] = x[i] + h * kx;
-                    vout[i] = v[i] + h * kv;
+                if (st == 0) {
+                    for (int i = 0; i < 2 * n; ++i)
+                        acx[i] = R(0) + w * vin_[i];
+                    for (int i = 0; i < 2 * n; ++i)
+                        acx[2 * n + i] = R(0) + w * (F[i] * R(INV_MASS));
+                    for (int i = 0; i < 2 * k; ++i)
+                        acc_c[i] = R(0) + w * g[i];
+                } else {
+                    for (int i = 0; i < 2 * n; ++i)
+                        acx[i] = acx[i] + w * vin_[i];
+                    for (int i = 0; i < 2 * n; ++i)
+                        acx[2 * n + i] = acx[2 * n + i] + w * (F[i] * R(INV_MASS));
+                    for (int i = 0; i < 2 * k; ++i)
+                        acc_c[i] = acc_c[i] + w * g[i];
                 }
-                for (int i = 0; i < 2 * k; ++i) {
-                    acc_c[i] = (st ? acc_c[i] : R(0)) + w * g[i];
+                for (int i = 0; i < 2 * n; ++i)
+                    xout[i] = x[i] + h * vin_[i];
+                for (int i = 0; i < 2 * n; ++i)
+                    vout[i] = v[i] + h * (F[i] * R(INV_MASS));
+                for (int i = 0; i < 2 * k; ++i)
                     cout[i] = c[i] + h * g[i];
-                }
-            } else {
-                for (int i = 0; i < 2 * n; ++i) {
-                    const real xi = x[i] + R(DT) * ((st ? acx[i] : R(0)) + w * vin[i]);
-                    const real vi = v[i] + R(DT) * ((st ? acx[2 * n + i] : R(0)) + w * F[i] * R(INV_MASS));
-                    x[i] = xi;
-                    v[i] = vi;
-                    bad |= !(FABS(xi) <= REAL_MAX) | !(FABS(vi) <= REAL_MAX);
-                }
-                for (int i = 0; i < 2 * k; ++i) {
-                    c[i] += R(DT) * ((st ? acc_c[i] : R(0)) + w * g[i]);
+            } else {  /* the last stage: y += dt * sum_s W[s] k_s */
+                for (int i = 0; i < 2 * n; ++i)
+                    x[i] = x[i] + R(DT) * (acx[i] + w * vin_[i]);
+                for (int i = 0; i < 2 * n; ++i)
+                    v[i] = v[i] + R(DT) * (acx[2 * n + i] + w * F[i] * R(INV_MASS));
+                for (int i = 0; i < 2 * k; ++i)
+                    c[i] += R(DT) * (acc_c[i] + w * g[i]);
+                for (int i = 0; i < 4 * n; ++i)  /* [x | v] */
+                    bad |= !(FABS(x[i]) <= REAL_MAX);
+                for (int i = 0; i < 2 * k; ++i)
                     bad |= !(FABS(c[i]) <= REAL_MAX);
-                }
             }
         }
 #endif

@@ -95,6 +95,25 @@ def test_deposit_by_hand():
     assert np.count_nonzero(f[0]) == 6 and np.count_nonzero(f[1]) == 5
 
 
+def test_deposit_equals_a_full_grid_bincount_bit_for_bit_on_any_layout():
+    # deposit sums per touched point; the plain formula adds a whole-grid bincount
+    rng = np.random.default_rng(6)
+    pts = np.vstack([random_points(rng, 120), BORDER_POINTS, BORDER_POINTS, random_points(rng, 5)[[0, 0, 1]]])
+    amounts = rng.random((len(pts), 4))
+    base = rng.random((4, W, H))
+    i0, j0, w = bilinear(pts, W, H)
+    idx = np.concatenate([i0 * H + j0, (i0 + 1) * H + j0, i0 * H + j0 + 1, (i0 + 1) * H + j0 + 1])
+    flat = (np.arange(4)[None, :] * (W * H) + idx[:, None]).ravel()
+    vals = (np.tile(amounts, (4, 1)) * w.T.reshape(-1)[:, None]).ravel()
+    want = base + np.bincount(flat, weights=vals, minlength=4 * W * H).reshape(4, W, H)
+    contiguous = base.copy()
+    deposit(contiguous, pts, amounts)
+    np.testing.assert_array_equal(contiguous, want)
+    strided = np.asfortranarray(base)  # not C-contiguous: no flat view exists
+    deposit(strided, pts, amounts)
+    np.testing.assert_array_equal(strided, want)
+
+
 def test_deposit_is_the_adjoint_of_sample():
     # sum(g * deposit(points, a)) == sum_p a_p * sample(g, p), for any field g
     rng = np.random.default_rng(5)
