@@ -311,3 +311,18 @@ def test_the_reference_runs_best_has_lethal_and_neutral_genes(tmp_path, capsys):
     roles = [g["role"] for g in res["genes"]]
     assert roles[11] == "lethal" and res["genes"][11]["units"] == "RU RU RU RU TF NEURON"  # the CPGs' gene
     assert roles[5] == "morphology" and roles.count("neutral") == 20
+
+
+@needs_device
+def test_analyze_a_best_that_does_not_swim(tmp_path, capsys):
+    from animat_cl.evolution import evolve
+
+    path = tmp_path / "dead.h5"  # every body is too small: nothing swims, so no gene can be lethal
+    evolve(path, Config().replace(**{**TINY, "es": {"mu": 4, "lam": 4, "generations": 1},
+                                     "fitness": {"min_cells": 400, "max_cells": 500}}), 1)
+    assert main(["analyze", str(path), "--seeds", "2", "--out", str(tmp_path / "a"), "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["case"] == "too_small" and res["distance_mean"] is None
+    assert "lethal" not in {g["role"] for g in res["genes"]}
+    assert res["path"]["distance_mean"] == [None] and res["path"]["phase_spread"] == [None]
+    assert (tmp_path / "a" / "knockout.png").is_file() and (tmp_path / "a" / "path.png").is_file()
