@@ -157,5 +157,11 @@ def test_generation_zero_has_swimmers_of_many_sizes():
         sizes.append(emb.n_cells)
     swim = np.isin(cases, ("swim", "swim_cpg_unconnected"))
     sizes = np.array(sizes)[swim]
-    assert swim.mean() >= 0.05  # MODEL.md section 4 aims for at least 5 % swimmable
+    # MODEL.md section 4 aims for >= 5 % swimmable; 300 genomes cannot establish that (about 17
+    # swimmers: a 95 % interval of 3-9 %).  bench/generation0.py does, with 3000 genomes; this
+    # claims what the sample shows: the lower end of its 95 % Wilson interval is above 2 %.
+    k, n, z = swim.sum(), len(swim), 1.959964
+    p = k / n
+    lower = (p + z * z / (2 * n) - z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n))) / (1 + z * z / n)
+    assert lower > 0.02
     assert sizes.min() < 100 and sizes.max() > 300
