@@ -12,9 +12,15 @@ it), and reports:
 * the cell counts of the swimmers (min, quartiles, max);
 * how many embryos had coincident cells (closer than
   ``morphology.COINCIDENT``, moved apart before the triangulation) and how
-  many cells that concerned.
+  many cells that concerned;
+* over the swimmers, the median Delaunay edge over the median
+  nearest-neighbour distance (10th, 50th, 90th percentile): how far the
+  median-edge spring cutoff sits from the local spacing.
 
-    python bench/generation0.py [--genomes 3000] [--seed 1500]
+``--set section.key=value`` (repeatable, a TOML value) changes the config,
+e.g. ``--set body.flat_triangle=1e-10``.
+
+    python bench/generation0.py [--genomes 3000] [--seed 1500] [--set KEY=VALUE ...]
 
 Prints one JSON line.  (tests/test_fitness.py only claims what its 300
 genomes can show.)
@@ -33,8 +39,9 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from animat_cl import Config, Genome, develop
+from animat_cl.config import tomllib  # tomllib, or tomli before Python 3.11
 from animat_cl.fitness import CASES, SWIM_CASES
-from animat_cl.morphology import COINCIDENT, build_body
+from animat_cl.morphology import COINCIDENT, build, classify
 
 TARGET = 0.05
 
@@ -53,13 +60,19 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--genomes", type=int, default=3000)
     ap.add_argument("--seed", type=int, default=1500)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a config change")
     args = ap.parse_args()
-    config = Config()
+    over: dict = {}
+    for item in args.set:
+        key, _, value = item.partition("=")
+        sec, _, name = key.partition(".")
+        over.setdefault(sec, {})[name] = tomllib.loads(f"v = {value}")["v"]
+    config = Config().replace(**over) if over else Config()
     rng = np.random.default_rng(args.seed)
     genomes = [Genome.random(rng, config) for _ in range(args.genomes)]
     eval_seeds = rng.integers(0, 2**63, size=len(genomes))
     t0 = time.perf_counter()
-    cases, cells, coincident_embryos, coincident_cells = [], [], 0, 0
+    cases, cells, coincident_embryos, coincident_cells, edge_over_nn = [], [], 0, 0, []
     for g, s in zip(genomes, eval_seeds):
         emb = develop(g, config)
         pos = np.asarray(emb.positions, float).reshape(-1, 2)
@@ -68,7 +81,15 @@ def main():
             if len(pairs):
                 coincident_embryos += 1
                 coincident_cells += len(np.unique(pairs))
-        _, case = build_body(emb, config, int(s))
+        f = config.fitness
+        if emb.n_cells < f.min_cells or emb.n_cells > f.max_cells:  # as build_body: not built at all
+            case = "too_small" if emb.n_cells < f.min_cells else "too_big"
+        else:
+            _, info = build(emb, config, int(s))
+            case = classify(info, config)
+            if case in SWIM_CASES:
+                nn = cKDTree(pos).query(pos, k=2)[0][:, 1]
+                edge_over_nn.append(info.median_edge / float(np.median(nn)))
         cases.append(case)
         cells.append(emb.n_cells)
     seconds = time.perf_counter() - t0
@@ -84,6 +105,9 @@ def main():
         "swimmer_cells": [int(x) for x in np.percentile(cells[swim], [0, 25, 50, 75, 100], method="nearest")]
         if k else None,
         "embryos_with_coincident_cells": coincident_embryos, "coincident_cells": coincident_cells,
+        "swimmer_median_edge_over_nn_p10_50_90": [round(float(q), 2) for q in np.percentile(edge_over_nn, [10, 50, 90])]
+        if edge_over_nn else None,
+        "config_changes": args.set,
         "seconds": round(seconds, 1),
         "machine": {"host": platform.node(), "cores": os.cpu_count(), "python": platform.python_version()},
     }

@@ -192,14 +192,15 @@ def run_pytest(dest: Path, selection: list[str], log) -> tuple[int, set, set, in
     """Run ``selection`` in ``dest``; (exit code, failed test functions, errored ones, tests run)."""
     report = dest / "report.xml"
     env = dict(os.environ, PYTHONPATH=str(dest), PYTHONDONTWRITEBYTECODE="1")
-    cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", f"--junitxml={report}", *selection]
+    cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--hypothesis-seed=0", f"--junitxml={report}",
+           *selection]
     r = subprocess.run(cmd, cwd=dest, env=env, capture_output=True, text=True)
     log.write(r.stdout[-3000:] + r.stderr[-2000:])
     failed, errored, total = set(), set(), 0
     if report.exists():
         for case in ET.parse(report).getroot().iter("testcase"):
             total += 1
-            func = f"{case.get('classname', '').replace('.', '/')}.py::{re.sub(r'[[].*$', '', case.get('name', ''))}"
+            func = f"{case.get('classname', '').replace('.', '/')}.py::{re.sub(r'\[.*$', '', case.get('name', ''))}"
             if case.find("failure") is not None:
                 failed.add(func)
             elif case.find("error") is not None:

@@ -7,6 +7,8 @@ with semi-implicit Euler at dt = 0.02 and with the default (integrator, dt),
 and a few steps by the numpy reference.  Kernel time per population step is
 the slope between a short and a long run (so packing, upload and build do not
 count); each run is repeated and the fastest taken (shared machines are noisy).
+``*_s_per_generation`` is that slope times the steps of t_sim (kernel time);
+``float64_default_wall_s`` is the wall time of one whole launch at the default.
 
     python bench/swim.py [--bodies 300] [--seed 0] [--device D] [--repeat 3]
 
@@ -23,6 +25,7 @@ import time
 
 
 from animat_cl import Config, Evaluator
+from animat_cl.batch import M, pack
 from animat_cl import swim_reference as ref
 from animat_cl.synthetic import population
 
@@ -62,7 +65,9 @@ def main():
     out = {"bench": "swim", "bodies": len(bodies), "cells": cells, "springs": springs,
            "ring_entries": sum(len(b.ring) for b in bodies), "seed": args.seed,
            "default_integrator": default.swim.integrator, "default_dt": default.swim.dt,
-           "t_sim": default.swim.t_sim}
+           "t_sim": default.swim.t_sim,
+           # the longest in-table (reactions plus drags a cell gathers, animat_cl/batch.py)
+           "in_table_depth_max": int(pack(bodies, default).meta[:, M["n_in"]].max())}
     schemes = {"euler_dt0.02": default.replace(swim={"integrator": "semi-implicit-euler", "dt": 0.02}),
                "default": default}
     for prec in ("float64", "float32"):
@@ -75,6 +80,11 @@ def main():
             out[f"{key}_s_per_generation"] = round(ms * 1e-3 * cfg.swim.n_steps, 3)
             out[f"{key}_spring_updates_per_s"] = float(f"{springs / (ms * 1e-3):.3e}")
             out[f"{key}_launch_overhead_s"] = round(overhead - ms * 1e-3 * args.steps[0], 3)
+    # one real launch of the whole population for the full t_sim at the default (float64): wall
+    # time of evaluate(), packing, upload and download included (the s_per_generation keys above
+    # are the per-step slope times the step count: kernel time only)
+    ev = Evaluator(default, device=args.device)
+    out["float64_default_wall_s"] = round(ev.evaluate(bodies).seconds, 3)
     ref_cfg = schemes["euler_dt0.02"]
     out["numpy_reference_ms_per_step"] = round(reference_ms_per_step(bodies, ref_cfg, args.ref_steps), 3)
     out["speedup_float64_over_reference"] = round(out["numpy_reference_ms_per_step"]

@@ -314,7 +314,10 @@ def test_bodies_start_stress_free_with_median_spring_l_n():
     body, info = build(embryo(pos, cpg=[10, 90]), CFG, 0)
     assert info.scale == pytest.approx(2.0, rel=0.1)
     np.testing.assert_allclose(body.rest_lengths, body.spring_lengths(), rtol=0, atol=1e-12)
-    assert abs(np.median(body.spring_lengths()) - CFG.body.rest_normal) < 1e-12
+    # round-off of a length from coordinates of size X is ~eps X; a cloud whose median spring is a
+    # nudge between coincident cells (0.01) is scaled by 200 and has coordinates of ~1e4
+    tol = 1e-12 + 8 * np.finfo(float).eps * np.abs(body.positions).max()
+    assert abs(np.median(body.spring_lengths()) - CFG.body.rest_normal) < tol
     np.testing.assert_allclose(body.positions.mean(axis=0), pos.mean(axis=0), atol=1e-12)   # about the centroid
     # uniform scaling: every spring is its embryo length times the scale
     d = pos[body.springs[:, 1]] - pos[body.springs[:, 0]]
@@ -388,7 +391,10 @@ def test_random_clouds_build_valid_swimmable_bodies(make_evaluator, n, n_dup, se
         return
     again = Body.from_arrays(**all_fields(body))                   # passes validation
     assert again.n_springs == info.n_springs and len(body.ring) == info.ring_length >= 2
-    assert abs(np.median(body.spring_lengths()) - CFG.body.rest_normal) < 1e-12
+    # round-off of a length from coordinates of size X is ~eps X; a cloud whose median spring is a
+    # nudge between coincident cells (0.01) is scaled by 200 and has coordinates of ~1e4
+    tol = 1e-12 + 8 * np.finfo(float).eps * np.abs(body.positions).max()
+    assert abs(np.median(body.spring_lengths()) - CFG.body.rest_normal) < tol
     np.testing.assert_allclose(body.rest_lengths, body.spring_lengths(), rtol=0, atol=1e-12)
     if info.connected and body.n_springs >= body.n_cells:       # a cycle: the outer walk encloses area
         assert signed_area(body.positions, body.ring) > 0
