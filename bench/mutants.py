@@ -176,6 +176,17 @@ def copy_tree(dest: Path) -> None:
             shutil.copytree(src, dest / name, ignore=ignore)
         else:
             shutil.copy2(src, dest / name)
+    with open(dest / "tests" / "conftest.py", "a") as fh:
+        fh.write(PROFILE)
+
+
+# appended to the copy's tests/conftest.py: a failing example is enough, no shrinking (which
+# took minutes on a mutant that fails every hypothesis test)
+PROFILE = """
+
+from hypothesis import Phase as _Phase, settings as _settings  # added by bench/mutants.py
+_settings.register_profile("mutants", phases=[_Phase.explicit, _Phase.reuse, _Phase.generate])
+"""
 
 
 def apply(dest: Path, mutant) -> None:
@@ -192,7 +203,8 @@ def run_pytest(dest: Path, selection: list[str], log) -> tuple[int, set, set, in
     """Run ``selection`` in ``dest``; (exit code, failed test functions, errored ones, tests run)."""
     report = dest / "report.xml"
     env = dict(os.environ, PYTHONPATH=str(dest), PYTHONDONTWRITEBYTECODE="1")
-    cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--hypothesis-seed=0", f"--junitxml={report}",
+    cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--hypothesis-seed=0",
+           "--hypothesis-profile=mutants", f"--junitxml={report}",
            *selection]
     r = subprocess.run(cmd, cwd=dest, env=env, capture_output=True, text=True)
     log.write(r.stdout[-3000:] + r.stderr[-2000:])
@@ -200,7 +212,8 @@ def run_pytest(dest: Path, selection: list[str], log) -> tuple[int, set, set, in
     if report.exists():
         for case in ET.parse(report).getroot().iter("testcase"):
             total += 1
-            func = f"{case.get('classname', '').replace('.', '/')}.py::{re.sub(r'\[.*$', '', case.get('name', ''))}"
+            name = re.sub(r"\[.*$", "", case.get("name", ""))  # the test function, without its parameters
+            func = f"{case.get('classname', '').replace('.', '/')}.py::{name}"
             if case.find("failure") is not None:
                 failed.add(func)
             elif case.find("error") is not None:

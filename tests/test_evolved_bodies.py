@@ -151,8 +151,8 @@ def perturbed(body: Body, rel: float, seed: int = 0) -> Body:
 @pytest.mark.parametrize("integrator,dt", SCHEMES, ids=[s[0] for s in SCHEMES])
 def test_float32_within_tolerance(make_evaluator, reference, counted, phased, integrator, dt):
     # Thin evolved bodies (tails, cells passed twice) amplify round-off: there the
-    # float64 reference itself moves by ~1e-3 of the size after 150 RK4 steps when
-    # its start is rounded to float32 (measured: x 1e4).  The float32 swim is
+    # float64 reference itself moves by ~5e-4 of the size after 150 RK4 steps when
+    # its start is rounded to float32 (measured: x 4700; x 3 on a compact body).  The float32 swim is
     # then held to ten times that spread of the reference (dtype-aware, as in
     # JAX-MD), all other bodies to the fixed tolerances.
     ev = make_evaluator(swim_config(integrator, dt, "float32"))
