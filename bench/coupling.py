@@ -12,7 +12,7 @@ production path (no phase delays: link counts) and the phase-delay path are
 timed.  Kernel time is the slope between a short and a long run (packing,
 upload and build do not count); each run is repeated and the fastest taken.
 
-    python bench/coupling.py [--cells 486] [--cpgs 0 27 64 128 243] [--repeat 3] [--device D]
+    python bench/coupling.py [--cells 486] [--cpgs 1 27 64 128 243] [--repeat 5] [--device D]
 
 Prints one JSON line.
 """
@@ -29,7 +29,7 @@ import numpy as np
 from animat_cl import Body, Config, Evaluator
 from animat_cl.synthetic import blob_body
 
-STEPS = (40, 200)
+STEPS = (250, 2500)
 
 
 def us_per_eval(body, config, device, repeat, extra=()):
@@ -51,9 +51,9 @@ def with_phases(body: Body, rng) -> Body:
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cells", type=int, default=486)
-    ap.add_argument("--cpgs", type=int, nargs="+", default=[0, 27, 64, 128, 243])
+    ap.add_argument("--cpgs", type=int, nargs="+", default=[1, 27, 64, 128, 243])
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--device", default=None)
     args = ap.parse_args()
     config = Config()  # RK4 at the default dt

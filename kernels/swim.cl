@@ -135,12 +135,14 @@ static void cpg_rhs(const body_t *B, global const real *restrict c, global real 
 #ifdef BENCH_NO_COUPLING
         gu[i] = -q * u - R(OMEGA) * v;  /* uncoupled: the oscillators stay on their limit cycle */
         gv[i] = R(OMEGA) * u - q * v;
-    }
-    return;
-#endif
+#else
         gu[i] = -q * u - R(OMEGA) * v - R(CPG_K) * B->deg[i] * u;
         gv[i] = R(OMEGA) * u - q * v - R(CPG_K) * B->deg[i] * v;
+#endif
     }
+#ifdef BENCH_NO_COUPLING
+    return;
+#endif
     int j = 0;
     if (!B->has_phase) {
         for (; j + 4 <= k; j += 4) {
