@@ -112,7 +112,7 @@ def test_the_fixtures_are_what_evolution_makes(evolved, counted):
     assert any(hanging)
 
 
-def _check_float64(ev, reference, bodies, integrator, dt):
+def _check_float64(ev, reference, bodies):
     cfg = ev.config
     res = ev.evaluate(list(bodies.values()))
     for i, (name, body) in enumerate(bodies.items()):
@@ -129,12 +129,12 @@ def _check_float64(ev, reference, bodies, integrator, dt):
 
 @pytest.mark.parametrize("integrator,dt", SCHEMES, ids=[s[0] for s in SCHEMES])
 def test_link_counts_float64_match_reference(make_evaluator, reference, counted, integrator, dt):
-    _check_float64(make_evaluator(swim_config(integrator, dt)), reference, counted, integrator, dt)
+    _check_float64(make_evaluator(swim_config(integrator, dt)), reference, counted)
 
 
 @pytest.mark.parametrize("integrator,dt", SCHEMES, ids=[s[0] for s in SCHEMES])
 def test_phase_delays_float64_match_reference(make_evaluator, reference, phased, integrator, dt):
-    _check_float64(make_evaluator(swim_config(integrator, dt)), reference, phased, integrator, dt)
+    _check_float64(make_evaluator(swim_config(integrator, dt)), reference, phased)
 
 
 def perturbed(body: Body, rel: float, seed: int = 0) -> Body:

@@ -13,7 +13,7 @@ import json
 import numpy as np
 import pytest
 
-from animat_cl import Body, Config, runfile
+from animat_cl import Body, runfile
 from animat_cl.cli import main
 
 from helpers import body_size, config_with, hub_body, needs_device, with_positions
