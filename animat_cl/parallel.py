@@ -16,20 +16,39 @@ from __future__ import annotations
 
 import atexit
 import multiprocessing
+import os
+import threading
 import time
 from concurrent.futures import ProcessPoolExecutor
 
 from .config import Config
 
 CHUNKS_PER_WORKER = 4  # several chunks per worker even out genomes of very different cost
+PARENT_POLL_S = 0.5    # how often a worker checks that its parent is alive, s
 _POOLS: dict[int, ProcessPoolExecutor] = {}
 
 
 def pool(workers: int) -> ProcessPoolExecutor:
     """The process pool with ``workers`` processes (made once)."""
     if workers not in _POOLS:
-        _POOLS[workers] = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+        _POOLS[workers] = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                                              initializer=_watch_parent, initargs=(os.getpid(),))
     return _POOLS[workers]
+
+
+def _watch_parent(parent: int) -> None:
+    """In each worker: exit once the parent is gone.
+
+    A pool worker blocks on its task queue, which it holds both ends of, so
+    it never sees the parent die; after a SIGKILL of ``animat-cl evolve``
+    (or of a test) the workers would live on as orphans.
+    """
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="animat-cl-parent-watch", daemon=True).start()
 
 
 @atexit.register
