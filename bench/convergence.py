@@ -5,7 +5,11 @@ For each run file: the checkpoint's parents and the stored bests of
 stored eval seed at each step of ``--dts`` and at a quarter of it, under the
 run's own config otherwise.  A body is *unconverged* at dt when its distance
 changes by more than ``--tolerance`` (2 %) relative when dt is quartered.
-Also reports, with ``--rank``, how many of the parents would change rank.
+A body is *ill-conditioned* when its distances at dt/4 and dt/16 differ by
+more than the tolerance too: its swim amplifies the integration error of
+any practical step (evolved swims can be chaotic), so no step converges it.
+Reported separately: unconverged and well-conditioned (a real step-size
+error of the default) against unconverged and ill-conditioned.
 
     python bench/convergence.py RUN.h5 [RUN2.h5 ...] [--dts 0.08,0.04] [--integrator rk4]
                                 [--generations 0,50,99] [--tolerance 0.02] [--markdown]
@@ -57,6 +61,9 @@ def study(path, dts, integrator, generations, tol):
         a, b = dist[dt], dist[dt / 4]
         change = np.abs(a - b) / np.abs(b)
         bad = ~(change <= tol)  # NaN (diverged) counts as unconverged
+        finest = Evaluator(config.replace(swim={"dt": dt / 16, "integrator": integrator or config.swim.integrator}))
+        c = finest.evaluate([body for _, body in bodies]).distance
+        chaotic = ~(np.abs(b - c) / np.abs(c) <= tol)  # ill-conditioned
         par = np.array([lab.startswith("parent") for lab in labels])
         best = ~par
         final = np.array([lab == f"best{done - 1}" for lab in labels])
@@ -64,8 +71,12 @@ def study(path, dts, integrator, generations, tol):
             "bench": "convergence", "run": str(path), "generations_done": done,
             "integrator": integrator or config.swim.integrator, "dt": dt, "tolerance": tol,
             "parents": int(par.sum()), "parents_unconverged": int((bad & par).sum()),
+            "parents_ill_conditioned": int((chaotic & par).sum()),
+            "parents_unconverged_well_conditioned": int((bad & ~chaotic & par).sum()),
+            "final_best_ill_conditioned": bool((chaotic & final).any()),
             "parents_unconverged_share": round(float((bad & par).mean() / max(par.mean(), 1e-300)), 4),
             "bests": int(best.sum()), "bests_unconverged": int((bad & best).sum()),
+            "bests_unconverged_well_conditioned": int((bad & ~chaotic & best).sum()),
             "final_best_unconverged": bool((bad & final).any()),
             "max_change": float(np.nanmax(change)) if np.isfinite(change).any() else None,
             "median_change": float(np.nanmedian(change)) if np.isfinite(change).any() else None,
@@ -97,13 +108,16 @@ def main():
             print(json.dumps(row), flush=True)
             table.append(row)
     if args.markdown:
-        print("\n| run | generations | integrator | dt | parents > 2 % off at dt/4 | stored bests > 2 % off "
-              "| final best | max change | median change |")
-        print("|---|---|---|---|---|---|---|---|---|")
+        print("\n| run | generations | integrator | dt | parents > 2 % off at dt/4 | of them ill-conditioned "
+              "| stored bests > 2 % off (well-conditioned) | final best | max change | median change |")
+        print("|---|---|---|---|---|---|---|---|---|---|")
         for r in table:
             print(f"| {os.path.basename(r['run'])} | {r['generations_done']} | {r['integrator']} | {r['dt']} | "
-                  f"{r['parents_unconverged']} of {r['parents']} | {r['bests_unconverged']} of {r['bests']} | "
-                  f"{'unconverged' if r['final_best_unconverged'] else 'converged'} | "
+                  f"{r['parents_unconverged']} of {r['parents']} | "
+                  f"{r['parents_unconverged'] - r['parents_unconverged_well_conditioned']} | "
+                  f"{r['bests_unconverged']} of {r['bests']} ({r['bests_unconverged_well_conditioned']}) | "
+                  f"{'unconverged' if r['final_best_unconverged'] else 'converged'}"
+                  f"{', ill-conditioned' if r['final_best_ill_conditioned'] else ''} | "
                   f"{r['max_change']:.2%} | {r['median_change']:.3%} |")
 
 
