@@ -30,6 +30,7 @@ INTEGRATORS = ("semi-implicit-euler", "midpoint", "rk4")
 PRECISIONS = ("float64", "float32")
 REST_MODES = ("stress-free", "normal")
 STROKES = ("bounded", "relative")
+GUARDS = ("exclude", "lower", "off")
 # the kernel counts integrator steps in a signed 32-bit int
 MAX_STEPS = 2**31 - 1
 
@@ -42,7 +43,7 @@ LEGACY = {
     "body.spring_local": 0.0,          # no local spring rule (issue "Physical bodies")
     "body.stroke": "relative",         # stroke proportional to the rest length
     "es.reevaluate": False,            # elitists keep their first draw (issue "Trustworthy fitness")
-    "fitness.guard": False,            # no convergence guard (issue "Trustworthy fitness")
+    "fitness.guard": "off",            # no convergence guard (issue "Trustworthy fitness")
 }
 
 
@@ -232,9 +233,13 @@ class FitnessConfig(_Section):
     no_motion: float = _f(0.0, "fitness of a body with no CPG or only CPGs")
     diverged: float = _f(1000.0, "fitness of a swim that turned non-finite (worse than every case)")
     unconnected_factor: float = _f(0.5, "-D is multiplied by this when the CPG network is not connected", lo=0.0)
-    guard: bool = _f(True, "swim the candidates for parenthood again at dt / guard_refine and rank an unconverged one "
-                     "by its lower distance (guard.py, docs/model.md); false: old runs")
-    guard_refine: int = _f(2, "the guard's step is swim.dt divided by this", lo=2, hi=64)
+    guard: str = _f("exclude", "the convergence guard (guard.py, docs/model.md): swim the candidates for parenthood "
+                    "again at dt / guard_refine; 'exclude': an unconverged one becomes case 'unconverged' "
+                    "(fitness.unconverged); 'lower': it is ranked by its lower distance; 'off': old runs",
+                    choices=GUARDS)
+    guard_refine: int = _f(2, "the guard's step is swim.dt divided by this (4: exactly the dt/4 test of "
+                           "bench/convergence.py, at twice the guard's cost; docs/model.md)", lo=2, hi=64)
+    unconverged: float = _f(0.0, "fitness of a candidate the guard found unconverged (as a body that does not move)")
     guard_tolerance: float = _f(0.02, "a candidate is unconverged when its distance's estimated relative error at "
                                 "swim.dt exceeds this", lo=0.0, lo_open=True)
 

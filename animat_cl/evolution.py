@@ -41,8 +41,9 @@ def next_generation(state: es.ESState, config: Config, evaluator, workers: int =
     genomes, seeds = offspring.genomes, offspring.seed
     if again is not None:
         genomes, seeds = genomes + again.genomes, np.concatenate([seeds, again.seed])
-    a = assess(genomes, seeds, config, evaluator, workers=workers, keep_bodies=config.fitness.guard)
-    if config.fitness.guard:
+    guarded = config.fitness.guard != "off"
+    a = assess(genomes, seeds, config, evaluator, workers=workers, keep_bodies=guarded)
+    if guarded:
         a, _ = guard(a, len(offspring), config, evaluator)
     state = es.tell(state, offspring, a, config, parents=again)
     seconds = {"develop": a.seconds_develop, "build": a.seconds_build, "swim": a.seconds_swim,

@@ -13,11 +13,13 @@ the case table (minimised; Eq. 17 read as the centre-of-mass distance D):
 | swim                  | -D                |
 | swim_cpg_unconnected  | -D / 2            |
 | diverged              | 1000              |
+| unconverged           | 0 (guard.py)      |
 
 This module is the only home of the case names: ``classify`` decides the
 case of a built body, ``build_body`` adds the cell-count window before
-building, ``assess`` turns a swim that diverged into "diverged", and
-``case_fitness`` scores a case.  Everything else uses ``CASES`` and
+building, ``assess`` turns a swim that diverged into "diverged", the
+convergence guard (guard.py) marks a candidate whose distance is not
+converged in dt "unconverged", and ``case_fitness`` scores a case.  Everything else uses ``CASES`` and
 ``SWIM_CASES``.
 """
 
@@ -39,10 +41,12 @@ if TYPE_CHECKING:  # only for annotations
     from .development import Embryo
 
 # The order is the run file's case code (index into CASES): append only.
-CASES = ("too_small", "too_big", "disconnected", "no_cpg", "only_cpg", "swim", "swim_cpg_unconnected", "diverged")
+CASES = ("too_small", "too_big", "disconnected", "no_cpg", "only_cpg", "swim", "swim_cpg_unconnected", "diverged",
+         "unconverged")
 SWIM_CASES = ("swim", "swim_cpg_unconnected")  # built bodies that are swum
 DIVERGED = "diverged"                          # a swim that turned non-finite
-SWUM_CASES = SWIM_CASES + (DIVERGED,)          # what a swum body can end as
+UNCONVERGED = "unconverged"                    # a candidate whose distance the guard found not converged in dt
+SWUM_CASES = SWIM_CASES + (DIVERGED, UNCONVERGED)  # what a swum body can end as
 
 
 @dataclass
@@ -79,6 +83,8 @@ def case_fitness(case: str, n_cells: int, distance: float, config: Config) -> fl
         return f.no_motion
     if case == "diverged":
         return f.diverged
+    if case == "unconverged":
+        return f.unconverged
     if case == "swim":
         return -distance
     if case == "swim_cpg_unconnected":

@@ -6,11 +6,15 @@ than 2 % when dt was quartered, and some swims are chaotic (a 1e-9 change
 of the start positions moves the distance by 30 %), so no fixed step
 converges them (docs/model.md).  Evolution would select such bodies for
 their lucky values.  The guard (``fitness.guard``) swims every candidate
-for parenthood again at dt / ``fitness.guard_refine``; where the two
-disagree by more than ``fitness.guard_tolerance`` (the coarse value's error
-estimated by Richardson extrapolation), the body is ranked by the lower of
-its two distances.  Candidates are the ``es.elitists`` best of the pool and
-the ``es.mu`` best offspring, rechecked until the candidates no longer change.
+for parenthood again at dt / ``fitness.guard_refine`` (2; 4 is exactly
+the test of bench/convergence.py); where the two disagree by more than
+``fitness.guard_tolerance`` (the coarse value's error estimated by
+Richardson extrapolation), the body becomes case "unconverged" (mode
+"exclude", fitness ``fitness.unconverged``, as a body that does not move)
+or is ranked by the lower of its two distances (mode "lower").  Candidates
+are the ``es.elitists`` best of the pool and the ``es.mu`` best offspring,
+rechecked until the candidates no longer change, so the parents chosen are
+converged whenever mu converged candidates exist.
 """
 
 from __future__ import annotations
@@ -21,10 +25,10 @@ import numpy as np
 
 from .config import Config
 from .es import rank
-from .fitness import DIVERGED, SWIM_CASES, Assessment, case_fitness
+from .fitness import DIVERGED, SWIM_CASES, UNCONVERGED, Assessment, case_fitness
 
 ORDER = {"semi-implicit-euler": 1, "midpoint": 2, "rk4": 4}  # global order of each integrator
-MAX_ROUNDS = 8  # candidate rounds; each round only swims candidates not yet checked
+MAX_ROUNDS = 32  # candidate rounds; each round only swims the candidates not yet checked
 
 
 def fine_evaluator(evaluator):
@@ -46,12 +50,12 @@ def coarse_error(coarse: np.ndarray, fine: np.ndarray, refine: int, order: int) 
 
 
 def guard(a: Assessment, n_offspring: int, config: Config, evaluator) -> tuple[Assessment, dict]:
-    """``a`` with unconverged candidates ranked by their lower distance; and counts.
+    """``a`` with its unconverged candidates marked (``fitness.guard``), and counts.
 
     ``a`` covers the offspring (first ``n_offspring``) and then the
     re-evaluated parents, with ``bodies`` kept.  Returns the new assessment
-    (fitness and distance of the guarded entries replaced, the swim seconds
-    including the guard's) and ``{"checked", "guarded"}``.
+    (case, fitness or distance of the guarded entries replaced, the swim
+    seconds including the guard's) and ``{"checked", "guarded"}``.
     """
     f = config.fitness
     fit, dist, case = a.fitness.copy(), a.distance.copy(), a.case.copy()
@@ -72,6 +76,8 @@ def guard(a: Assessment, n_offspring: int, config: Config, evaluator) -> tuple[A
         for i, d_fine, bad, e in zip(todo, res.distance, res.diverged, err):
             if bad:  # the finer step blew up: the coarse value cannot be trusted
                 case[i], dist[i] = DIVERGED, np.nan
+            elif e > f.guard_tolerance and f.guard == "exclude":
+                case[i] = UNCONVERGED
             elif e > f.guard_tolerance:
                 dist[i] = min(dist[i], d_fine)
             else:

@@ -600,7 +600,7 @@ def test_an_old_config_reads_back_with_the_old_behaviour(tmp_path, make_evaluato
     from animat_cl.config import LEGACY
 
     old = tiny_config(generations=3).replace(body={"stroke": "relative", "spring_local": 0.0},
-                                             es={"reevaluate": False}, fitness={"guard": False})
+                                             es={"reevaluate": False}, fitness={"guard": "off"})
     assert {k: getattr(getattr(old, k.split(".")[0]), k.split(".")[1]) for k in LEGACY} == LEGACY
     ev = make_evaluator(old)
     a, b = tmp_path / "a.h5", tmp_path / "b.h5"
@@ -620,7 +620,7 @@ def test_the_reference_run_replays_to_its_stored_distance(capsys):
 
     cfg, _ = runfile.read_config(REFERENCE_RUN)
     assert (cfg.body.stroke, cfg.body.spring_local, cfg.es.reevaluate, cfg.fitness.guard) == ("relative", 0.0,
-                                                                                               False, False)
+                                                                                               False, "off")
     assert main(["replay", str(REFERENCE_RUN), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["identical"] is True and round(out["stored_distance"], 2) == 91.93

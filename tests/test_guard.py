@@ -1,0 +1,66 @@
+"""The convergence guard (guard.py): candidates for parenthood re-swum at dt / guard_refine."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from animat_cl import Genome, assess
+from animat_cl.fitness import SWIM_CASES, UNCONVERGED
+from animat_cl.guard import coarse_error, guard
+
+from helpers import config_with
+
+TINY = dict(swim={"t_sim": 8.0}, es={"mu": 4, "lam": 8, "elitists": 2})
+
+
+def test_richardson_error_by_hand():
+    # RK4 (p = 4), r = 2: error of the coarse value = |Dh - Dh/2| / (1 - 1/16) / |Dh/2|
+    err = coarse_error(np.array([10.3, 5.0]), np.array([10.0, 5.0]), 2, 4)
+    assert err[0] == pytest.approx(0.3 / (15 / 16) / 10.0, rel=1e-12) and err[1] == 0.0
+    # r = 4, Euler (p = 1): 1 - 1/4
+    assert coarse_error(np.array([2.0]), np.array([1.0]), 4, 1)[0] == pytest.approx(1.0 / 0.75)
+
+
+def _swimmers(cfg, make_evaluator, n=200, seed=4):
+    rng = np.random.default_rng(seed)
+    genomes = [Genome.random(rng, cfg) for _ in range(n)]
+    a = assess(genomes, rng.integers(0, 2**63, n), cfg, make_evaluator(cfg), keep_bodies=True)
+    assert np.isin(a.case, SWIM_CASES).sum() >= 6, "pick a seed with swimmers"
+    return a
+
+
+@pytest.mark.parametrize("mode", ["exclude", "lower"])
+def test_a_tolerance_nothing_meets_guards_every_candidate_and_only_candidates(make_evaluator, mode):
+    cfg = config_with(**TINY, fitness={"guard": mode, "guard_tolerance": 1e-300})
+    a = _swimmers(cfg, make_evaluator)
+    g, counts = guard(a, len(a.fitness), cfg, make_evaluator(cfg))
+    changed = (g.case != a.case) | ~np.isclose(g.fitness, a.fitness, rtol=0, atol=0)
+    assert counts["checked"] >= cfg.es.mu and counts["guarded"] >= changed.sum() > 0
+    swum = np.isin(a.case, SWIM_CASES)
+    assert not np.any(changed & ~swum)                      # non-swimmers are never touched
+    if mode == "exclude":
+        assert set(g.case[changed]) == {UNCONVERGED} and counts["guarded"] == changed.sum()
+        np.testing.assert_array_equal(g.fitness[changed], cfg.fitness.unconverged)
+    else:
+        assert np.all(g.distance[changed] < a.distance[changed])    # ranked by the lower value (a guarded
+        # candidate whose finer value is the larger keeps its coarse one)
+        assert list(g.case) == list(a.case)
+
+
+def test_a_loose_tolerance_changes_nothing(make_evaluator):
+    cfg = config_with(**TINY, fitness={"guard": "exclude", "guard_tolerance": 1e6})
+    a = _swimmers(cfg, make_evaluator)
+    g, counts = guard(a, len(a.fitness), cfg, make_evaluator(cfg))
+    assert counts["guarded"] == 0 and counts["checked"] >= 1
+    np.testing.assert_array_equal(g.fitness, a.fitness)
+    assert list(g.case) == list(a.case)
+
+
+def test_the_guard_checks_with_the_step_the_config_names(make_evaluator):
+    from animat_cl.guard import fine_evaluator
+
+    cfg = config_with(**TINY)
+    fine = fine_evaluator(make_evaluator(cfg))
+    assert fine.config.swim.dt == pytest.approx(cfg.swim.dt / cfg.fitness.guard_refine)
+    assert fine is fine_evaluator(make_evaluator(cfg))      # built once per evaluator
