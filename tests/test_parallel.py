@@ -12,7 +12,7 @@ import time
 import numpy as np
 import pytest
 
-from animat_cl import Config, Genome, assess
+from animat_cl import Genome, assess
 from animat_cl.fitness import grow
 from animat_cl.parallel import grow as grow_in_pool
 

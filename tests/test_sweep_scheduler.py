@@ -12,7 +12,6 @@ losing the scheduler, and every test runs under a hang guard.
 from __future__ import annotations
 
 import csv
-import faulthandler
 import json
 import os
 import signal
@@ -21,7 +20,6 @@ import subprocess
 import sys
 import threading
 import time
-from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -34,22 +32,11 @@ from animat_cl.evolution import evolve
 from animat_cl.sweep import load_spec, plan, run_sweep
 
 from helpers import HAS_DEVICE
+from test_sweep import BASE_TOML, HISTORY, hang_guard
 
 pytestmark = pytest.mark.skipif(not HAS_DEVICE, reason="no OpenCL device")
 
-BASE_TOML = "[es]\nmu = 3\nlam = 6\ngenerations = 3\n\n[swim]\nt_sim = 4.0\n\n[dev]\nsteps = 6\n"
-HISTORY = ("best_fitness", "best_distance", "median_fitness", "swimmers")
 START_LIMIT_S = 90
-HANG_LIMIT_S = 300
-
-
-@contextmanager
-def hang_guard(seconds=HANG_LIMIT_S):
-    faulthandler.dump_traceback_later(seconds, exit=True, file=sys.__stderr__)
-    try:
-        yield
-    finally:
-        faulthandler.cancel_dump_traceback_later()
 
 
 def dask_command(*args) -> list[str]:
