@@ -1,0 +1,88 @@
+"""The paper's table, ours beside it: one row per run file (docs/reproduction.md).
+
+Per run: generations done, the stored best distance of the last generation,
+its 30-seed mean ± sd (the run's stored robust figure when it has one for
+that generation, else ``replay.robust``), the first generation whose stored
+best is elongated (length / width > 3 along its principal axes and at least
+two cells across, ``analysis.shape``), that last best's cells and CPGs, and
+the mean seconds per generation.
+
+    python bench/reproduction.py results/paper/paper/seed*.h5 [--seeds 30] [--every 1] [--markdown]
+
+Prints one JSON line per run (and the markdown table with ``--markdown``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+
+import numpy as np
+
+from animat_cl import Evaluator, runfile
+from animat_cl.analysis import shape
+from animat_cl.replay import load_individual, robust
+
+PAPER = (53.9, 82.3, 53.5, 62.2)  # the paper's final best distances, runs 1-4 (1000 generations)
+ELONGATED = 3.0                   # length / width above this, and two or more cells across
+
+
+def first_elongated(path, config, done: int, every: int):
+    for g in range(0, done, every):
+        ind = load_individual(path, config, g)
+        if ind.body is None:
+            continue
+        s = shape(ind.body, config.body.rest_normal)
+        if s.aspect > ELONGATED and s.cells_across >= 2:
+            return g, s
+    return None, None
+
+
+def row(path, n_seeds: int, every: int) -> dict:
+    info = runfile.read_info(path)
+    config, done = info.config, info.generations_done
+    last = done - 1
+    ind = load_individual(path, config, last)
+    r = info.robust if info.robust and info.robust["generation"] == last else None
+    if r is None:
+        rb = robust(path, last, n_seeds, evaluator=Evaluator(config))
+        r = {"mean": rb.mean, "sd": rb.sd, "seeds": n_seeds}
+    g_el, s_el = first_elongated(path, config, done, every)
+    s = shape(ind.body, config.body.rest_normal) if ind.body is not None else None
+    return {"bench": "reproduction", "run": str(path), "seed": info.seed, "generations_done": done,
+            "stored_best_distance": float(info.history["best_distance"][last]),
+            "robust_mean": r["mean"], "robust_sd": r["sd"], "robust_seeds": r["seeds"],
+            "first_elongated_generation": g_el,
+            "first_elongated_aspect": round(s_el.aspect, 2) if s_el else None,
+            "cells": ind.body.n_cells if ind.body is not None else None,
+            "cpgs": ind.body.n_cpg if ind.body is not None else None,
+            "last_aspect": round(s.aspect, 2) if s else None, "last_cells_across": s.cells_across if s else None,
+            "seconds_per_generation": float(np.mean(info.history["seconds_total"])),
+            "machine": {"host": platform.node(), "cores": os.cpu_count(), "python": platform.python_version()}}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("runs", nargs="+")
+    ap.add_argument("--seeds", type=int, default=30)
+    ap.add_argument("--every", type=int, default=1, help="check every k-th generation for elongation")
+    ap.add_argument("--markdown", action="store_true")
+    args = ap.parse_args()
+    rows = [row(p, args.seeds, args.every) for p in args.runs]
+    for r in rows:
+        print(json.dumps(r), flush=True)
+    if args.markdown:
+        print("\n| run | paper: final best (gen 999) | ours: generations done | stored best | 30 seeds: mean ± sd "
+              "| first elongated (gen) | cells | CPGs | length / width | s per generation |")
+        print("|---|---|---|---|---|---|---|---|---|---|")
+        for i, r in enumerate(rows):
+            paper = PAPER[i] if i < len(PAPER) else float("nan")
+            print(f"| seed {r['seed']} | {paper} | {r['generations_done']} | {r['stored_best_distance']:.2f} | "
+                  f"{r['robust_mean']:.2f} ± {r['robust_sd']:.2f} | {r['first_elongated_generation']} | "
+                  f"{r['cells']} | {r['cpgs']} | {r['last_aspect']} | {r['seconds_per_generation']:.1f} |")
+
+
+if __name__ == "__main__":
+    main()
