@@ -63,10 +63,10 @@ class Batch:
     ring_n: np.ndarray
     ring_hang: np.ndarray
     cpg_degree: np.ndarray  # (K,) real: |N_i|, links into CPG i
-    mat_count: np.ndarray   # (sum k^2,) uint8: [j*k + i] = number of links (i, j); used when not has_phase
-    mat_cos: np.ndarray     # (sum k^2,) real: [j*k + i] = sum of cos phi_ij over links (i, j); when has_phase
+    mat_count: np.ndarray   # (sum k^2,) uint8: [j*k + i] = number of links (i, j); used unless real_matrix
+    mat_cos: np.ndarray     # (sum k^2,) real: [j*k + i] = sum of cos phi_ij over links (i, j); when real_matrix
     mat_sin: np.ndarray     # (sum k^2,) real: the same with sin phi_ij
-    has_phase: bool         # some link has a non-zero phase delay (or a pair has over 255 links)
+    real_matrix: bool       # the coupling uses mat_cos/mat_sin: a phase delay is non-zero, or a pair has > 255 links
 
     @property
     def n_bodies(self) -> int:
@@ -114,128 +114,199 @@ def balance_receivers(a: np.ndarray, b: np.ndarray, fixed: np.ndarray) -> np.nda
     return recv
 
 
-def pack(bodies: list[Body], config: Config, record_every: int = 0) -> Batch:
-    """Concatenate ``bodies`` into one launch's arrays (vectorised over the batch)."""
-    real = np.float64 if config.swim.precision == "float64" else np.float32
-    amp = config.cpg.rho * np.sqrt(config.cpg.sigma)
-    B = len(bodies)
-    n = np.array([b.n_cells for b in bodies], np.int64)
-    s = np.array([b.n_springs for b in bodies], np.int64)
-    r = np.array([len(b.ring) for b in bodies], np.int64)
-    k = np.array([b.n_cpg for b in bodies], np.int64)
+def _offsets(c: np.ndarray) -> np.ndarray:
+    """Exclusive prefix sums: where each body's block starts."""
+    return np.r_[0, np.cumsum(c)[:-1]].astype(np.int64) if len(c) else np.zeros(0, np.int64)
 
-    def offsets(c):
-        return np.r_[0, np.cumsum(c)[:-1]].astype(np.int64) if len(c) else np.zeros(0, np.int64)
 
-    cell_off, spring_off, ring_off, cpg_off, mat_off = map(offsets, (n, s, r, k, k * k))
-    N = int(n.sum())
-    body_of_cell = np.repeat(np.arange(B), n)
-    body_of_spring = np.repeat(np.arange(B), s)
-    cat = (lambda xs: np.concatenate(xs) if xs else np.zeros(0))
-    sa = cat([b.springs[:, 0] for b in bodies]).astype(np.int64) + cell_off[body_of_spring]
-    sb = cat([b.springs[:, 1] for b in bodies]).astype(np.int64) + cell_off[body_of_spring]
-    ring = cat([b.ring for b in bodies]).astype(np.int64) + np.repeat(cell_off, r)
+def _cat(xs: list) -> np.ndarray:
+    return np.concatenate(xs) if xs else np.zeros(0)
 
-    # Who owns each spring, and the renumbering by falling out-degree.
-    recv = balance_receivers(sa, sb, np.bincount(ring, minlength=N))
-    owner = sa + sb - recv
-    out_deg = np.bincount(owner, minlength=N)
-    new_order = np.lexsort((np.arange(N), -out_deg, body_of_cell))  # global, grouped by body
-    new_of = np.empty(N, np.int64)
-    new_of[new_order] = np.arange(N)
-    local = new_of - cell_off[body_of_cell]  # old global cell -> new local index
-    Do = np.zeros(B, np.int64)
-    np.maximum.at(Do, body_of_cell, out_deg)
 
-    # Out table: spring slot (d, i) of its owner.
-    d_out = _rank_within(owner)
-    out_off = offsets(Do * n)
-    o_body = body_of_spring
-    slot = out_off[o_body] + d_out * n[o_body] + local[owner]
-    size_out = int((Do * n).sum())
-    partner = np.zeros(size_out, np.int64)
-    rest = np.zeros(size_out)
-    src = np.zeros(size_out, np.int64)
-    partner[slot] = local[recv]
-    rest[slot] = cat([b.rest_lengths for b in bodies])
-    mcpg = cat([b.muscle_cpg for b in bodies]).astype(np.int64)
-    mneu = cat([b.muscle_neuron for b in bodies]).astype(np.int64)
-    kk = k[o_body]
-    src[slot] = np.where(mcpg < 0, 2 * kk, mneu * kk + mcpg)
-    outlen_off = offsets(Do)
-    out_len = np.zeros(int(Do.sum()), np.int64)
-    if len(owner):  # cells with more than d owned springs
-        cnt = np.bincount(outlen_off[o_body] + d_out, minlength=len(out_len))
-        out_len[:] = cnt
+@dataclass
+class _Index:
+    """Per-batch counts and offsets, and the springs and ring in global cell numbers."""
 
-    # In table: each receiver subtracts its reactions and (negated) drags.
-    fs_off = offsets(Do * n + r + 1)
-    fs_spring = d_out * n[o_body] + local[owner]            # local in the body's scratch
-    ring_body = np.repeat(np.arange(B), r)
-    ring_local = np.arange(len(ring)) - ring_off[ring_body]
-    fs_ring = (Do * n)[ring_body] + ring_local
-    tgt = np.r_[recv, ring]
-    ent = np.r_[fs_spring, fs_ring]
+    n: np.ndarray            # (B,) cells, springs s, ring entries r, CPGs k of each body
+    s: np.ndarray
+    r: np.ndarray
+    k: np.ndarray
+    cell_off: np.ndarray     # (B,) where each body's cells, ring entries, CPGs, k x k matrix start
+    ring_off: np.ndarray
+    cpg_off: np.ndarray
+    mat_off: np.ndarray
+    body_of_cell: np.ndarray    # (N,)
+    body_of_spring: np.ndarray  # (S,)
+    sa: np.ndarray           # (S,) spring ends, global cell numbers
+    sb: np.ndarray
+    ring: np.ndarray         # (R,) ring cells, global
+
+    @classmethod
+    def of(cls, bodies: list[Body]) -> "_Index":
+        n, s, r, k = (np.array([f(b) for b in bodies], np.int64) for f in
+                      (lambda b: b.n_cells, lambda b: b.n_springs, lambda b: len(b.ring), lambda b: b.n_cpg))
+        cell_off, ring_off, cpg_off, mat_off = map(_offsets, (n, r, k, k * k))
+        bos = np.repeat(np.arange(len(bodies)), s)
+        sa = _cat([b.springs[:, 0] for b in bodies]).astype(np.int64) + cell_off[bos]
+        sb = _cat([b.springs[:, 1] for b in bodies]).astype(np.int64) + cell_off[bos]
+        ring = _cat([b.ring for b in bodies]).astype(np.int64) + np.repeat(cell_off, r)
+        return cls(n, s, r, k, cell_off, ring_off, cpg_off, mat_off, np.repeat(np.arange(len(bodies)), n), bos,
+                   sa, sb, ring)
+
+    @property
+    def n_cells(self) -> int:
+        return int(self.n.sum())
+
+
+@dataclass
+class _Owners:
+    """Which end owns each spring, and the cells renumbered by falling number of owned springs."""
+
+    recv: np.ndarray         # (S,) the end that gathers the reaction (global)
+    owner: np.ndarray        # (S,) the end that computes and keeps the force (global)
+    new_order: np.ndarray    # (N,) kernel cell j is global cell new_order[j] (grouped by body)
+    local: np.ndarray        # (N,) global cell -> its kernel index within its body
+    Do: np.ndarray           # (B,) spring slots: the most springs a cell of the body owns
+    d_out: np.ndarray        # (S,) the spring's slot at its owner
+
+    @classmethod
+    def of(cls, ix: _Index) -> "_Owners":
+        N = ix.n_cells
+        recv = balance_receivers(ix.sa, ix.sb, np.bincount(ix.ring, minlength=N))
+        owner = ix.sa + ix.sb - recv
+        out_deg = np.bincount(owner, minlength=N)
+        new_order = np.lexsort((np.arange(N), -out_deg, ix.body_of_cell))
+        new_of = np.empty(N, np.int64)
+        new_of[new_order] = np.arange(N)
+        Do = np.zeros(len(ix.n), np.int64)
+        np.maximum.at(Do, ix.body_of_cell, out_deg)
+        return cls(recv, owner, new_order, new_of - ix.cell_off[ix.body_of_cell], Do, _rank_within(owner))
+
+
+def _out_table(ix: _Index, ow: _Owners, bodies: list[Body]):
+    """Spring slot (d, i) of each owner: partner, rest length, muscle input; and out_len per slot."""
+    o_body = ix.body_of_spring
+    out_off = _offsets(ow.Do * ix.n)
+    slot = out_off[o_body] + ow.d_out * ix.n[o_body] + ow.local[ow.owner]
+    size_out = int((ow.Do * ix.n).sum())
+    partner, rest, src = np.zeros(size_out, np.int64), np.zeros(size_out), np.zeros(size_out, np.int64)
+    partner[slot] = ow.local[ow.recv]
+    rest[slot] = _cat([b.rest_lengths for b in bodies])
+    mcpg = _cat([b.muscle_cpg for b in bodies]).astype(np.int64)
+    mneu = _cat([b.muscle_neuron for b in bodies]).astype(np.int64)
+    kk = ix.k[o_body]
+    src[slot] = np.where(mcpg < 0, 2 * kk, mneu * kk + mcpg)  # 2k: the passive entry y = -1
+    outlen_off = _offsets(ow.Do)
+    out_len = np.zeros(int(ow.Do.sum()), np.int64)
+    if len(ow.owner):  # cells with more than d owned springs
+        out_len[:] = np.bincount(outlen_off[o_body] + ow.d_out, minlength=len(out_len))
+    return partner, rest, src, out_len, out_off, outlen_off
+
+
+def _in_table(ix: _Index, ow: _Owners):
+    """The force-scratch entries each cell subtracts: its reactions and the (negated) drag of its ring entries."""
+    B = len(ix.n)
+    o_body = ix.body_of_spring
+    fs_off = _offsets(ow.Do * ix.n + ix.r + 1)
+    fs_spring = ow.d_out * ix.n[o_body] + ow.local[ow.owner]       # local in the body's scratch
+    ring_body = np.repeat(np.arange(B), ix.r)
+    fs_ring = (ow.Do * ix.n)[ring_body] + np.arange(len(ix.ring)) - ix.ring_off[ring_body]
+    tgt = np.r_[ow.recv, ix.ring]
     d_in = _rank_within(tgt)
     Di = np.zeros(B, np.int64)
-    np.maximum.at(Di, body_of_cell[tgt], d_in + 1)
-    in_off = offsets(Di * n)
-    in_idx = np.repeat(Do * n + r, Di * n)                  # pad: the always-zero last entry
-    tb = body_of_cell[tgt]
-    in_idx[in_off[tb] + d_in * n[tb] + local[tgt]] = ent
+    np.maximum.at(Di, ix.body_of_cell[tgt], d_in + 1)
+    in_off = _offsets(Di * ix.n)
+    in_idx = np.repeat(ow.Do * ix.n + ix.r, Di * ix.n)               # pad: the always-zero last entry
+    tb = ix.body_of_cell[tgt]
+    in_idx[in_off[tb] + d_in * ix.n[tb] + ow.local[tgt]] = np.r_[fs_spring, fs_ring]
+    return in_idx, in_off, Di, fs_off
 
-    # Cell state, renumbered; positions about each body's centroid.
-    pos = cat([b.positions for b in bodies]).reshape(-1, 2)
-    centre = np.zeros((B, 2))
-    np.add.at(centre, body_of_cell, pos)
-    centre /= np.maximum(n, 1)[:, None]
-    pos_new = (pos - centre[body_of_cell])[new_order]
+
+def _cell_state(ix: _Index, ow: _Owners, bodies: list[Body]):
+    """[px | py | vx | vy] per body in kernel numbering, positions about each body's centroid; the centroids."""
+    N, cb = ix.n_cells, ix.body_of_cell  # kernel cell j belongs to body cb[j] (the grouping is unchanged)
+    pos = _cat([b.positions for b in bodies]).reshape(-1, 2)
+    centre = np.zeros((len(ix.n), 2))
+    np.add.at(centre, cb, pos)
+    centre /= np.maximum(ix.n, 1)[:, None]
+    pos_new = (pos - centre[cb])[ow.new_order]
     state = np.zeros(4 * N)
-    cb = body_of_cell  # new global cell j belongs to body cb[j] (grouping unchanged)
-    jl = np.arange(N) - cell_off[cb]
-    base = 4 * cell_off[cb]
+    jl = np.arange(N) - ix.cell_off[cb]
+    base = 4 * ix.cell_off[cb]
     state[base + jl] = pos_new[:, 0]
-    state[base + n[cb] + jl] = pos_new[:, 1]
+    state[base + ix.n[cb] + jl] = pos_new[:, 1]
+    return state, centre
 
+
+def _cpg_state(bodies: list[Body], amp: float) -> np.ndarray:
+    """[u | v] per body; a body without cpg_state0 starts at phase 0 on the limit cycle."""
     cpg = []
-    for b, kb in zip(bodies, k):
+    for b in bodies:
+        kb = b.n_cpg
         st0 = b.cpg_state0 if b.cpg_state0 is not None else np.column_stack([np.full(kb, amp), np.zeros(kb)])
         cpg += [st0[:, 0], st0[:, 1]]
+    return _cat(cpg)
 
-    prev = cat([np.roll(b.ring, 1) for b in bodies]).astype(np.int64) + np.repeat(cell_off, r)
-    nxt = cat([np.roll(b.ring, -1) for b in bodies]).astype(np.int64) + np.repeat(cell_off, r)
-    # Dense coupling matrices: link (i, j) of body b adds cos/sin phi_ij at [j*k + i].
+
+def _ring_tables(ix: _Index, ow: _Owners, bodies: list[Body]):
+    """Ring entry r: its cell, previous and next ring cell (kernel numbering), hanging flag."""
+    prev = _cat([np.roll(b.ring, 1) for b in bodies]).astype(np.int64) + np.repeat(ix.cell_off, ix.r)
+    nxt = _cat([np.roll(b.ring, -1) for b in bodies]).astype(np.int64) + np.repeat(ix.cell_off, ix.r)
+    return ow.local[ix.ring], ow.local[prev], ow.local[nxt], (prev == nxt)
+
+
+def _coupling(ix: _Index, bodies: list[Body]):
+    """Dense sender-major coupling matrices (link (i, j) at [j*k + i]) and |N_i|.
+
+    Link counts as uint8 unless a phase delay is non-zero or a pair has more
+    than 255 links (real_matrix): then cos/sin sums of the delays.
+    """
     e = np.array([len(b.cpg_links) for b in bodies], np.int64)
-    link_body = np.repeat(np.arange(B), e)
-    links = cat([b.cpg_links for b in bodies]).reshape(-1, 2).astype(np.int64)
-    phase = cat([b.cpg_phase for b in bodies])
-    at = mat_off[link_body] + links[:, 1] * k[link_body] + links[:, 0]
-    size_mat = int((k * k).sum())
+    link_body = np.repeat(np.arange(len(bodies)), e)
+    links = _cat([b.cpg_links for b in bodies]).reshape(-1, 2).astype(np.int64)
+    phase = _cat([b.cpg_phase for b in bodies])
+    at = ix.mat_off[link_body] + links[:, 1] * ix.k[link_body] + links[:, 0]
+    size_mat = int((ix.k * ix.k).sum())
     count = np.bincount(at, minlength=size_mat)
-    has_phase = bool(np.any(phase != 0) or (count.size and count.max() > 255))
-    if has_phase:
+    real_matrix = bool(np.any(phase != 0) or (count.size and count.max() > 255))  # uint8 counts would wrap
+    if real_matrix:
         mat_cos, mat_sin = np.bincount(at, np.cos(phase), size_mat), np.bincount(at, np.sin(phase), size_mat)
         count = np.zeros(0)
     else:
         mat_cos = mat_sin = np.zeros(0)
-    cpg_degree = np.bincount(cpg_off[link_body] + links[:, 0], minlength=int(k.sum())).astype(np.float64)
-    n_rec = config.swim.n_steps // record_every + 1 if record_every > 0 else 0
-    rec_off = offsets(n_rec * 2 * (n + k))
+    degree = np.bincount(ix.cpg_off[link_body] + links[:, 0], minlength=int(ix.k.sum())).astype(np.float64)
+    return count, mat_cos, mat_sin, real_matrix, degree, size_mat
 
-    meta = np.column_stack([cell_off, n, ring_off, r, cpg_off, k, mat_off,
-                            out_off, Do, outlen_off, in_off, Di, fs_off, rec_off])
-    big = max([int(meta.max()) if meta.size else 0, size_out, len(in_idx), size_mat,
+
+def pack(bodies: list[Body], config: Config, record_every: int = 0) -> Batch:
+    """Concatenate ``bodies`` into one launch's arrays (vectorised over the batch)."""
+    real = np.float64 if config.swim.precision == "float64" else np.float32
+    ix = _Index.of(bodies)
+    ow = _Owners.of(ix)
+    partner, rest, src, out_len, out_off, outlen_off = _out_table(ix, ow, bodies)
+    in_idx, in_off, Di, fs_off = _in_table(ix, ow)
+    state, centre = _cell_state(ix, ow, bodies)
+    cpg = _cpg_state(bodies, config.cpg.rho * np.sqrt(config.cpg.sigma))
+    ring_c, ring_p, ring_n, ring_hang = _ring_tables(ix, ow, bodies)
+    count, mat_cos, mat_sin, real_matrix, cpg_degree, size_mat = _coupling(ix, bodies)
+    n, k = ix.n, ix.k
+    n_rec = config.swim.n_steps // record_every + 1 if record_every > 0 else 0
+    rec_off = _offsets(n_rec * 2 * (n + k))
+
+    meta = np.column_stack([ix.cell_off, n, ix.ring_off, ix.r, ix.cpg_off, k, ix.mat_off,
+                            out_off, ow.Do, outlen_off, in_off, Di, fs_off, rec_off])
+    big = max([int(meta.max()) if meta.size else 0, len(partner), len(in_idx), size_mat,
                int((n_rec * 2 * (n + k)).sum())])
     if big >= 2**31:
         raise ValueError("batch too large for 32-bit indices; evaluate fewer bodies per call")
-    order = [new_order[cell_off[i]:cell_off[i] + n[i]] - cell_off[i] for i in range(B)]
+    order = [ow.new_order[ix.cell_off[i]:ix.cell_off[i] + n[i]] - ix.cell_off[i] for i in range(len(bodies))]
     i32 = np.int32
     return Batch(
         meta=meta.astype(i32), centre=centre, order=order,
-        state=state.astype(real), cpg_state=cat(cpg).astype(real),
+        state=state.astype(real), cpg_state=cpg.astype(real),
         partner=partner.astype(i32), rest=rest.astype(real), src=src.astype(i32),
         out_len=out_len.astype(i32), in_idx=in_idx.astype(i32),
-        ring_c=local[ring].astype(i32), ring_p=local[prev].astype(i32), ring_n=local[nxt].astype(i32),
-        ring_hang=(prev == nxt).astype(i32),
+        ring_c=ring_c.astype(i32), ring_p=ring_p.astype(i32), ring_n=ring_n.astype(i32),
+        ring_hang=ring_hang.astype(i32),
         cpg_degree=cpg_degree.astype(real), mat_count=count.astype(np.uint8),
-        mat_cos=mat_cos.astype(real), mat_sin=mat_sin.astype(real), has_phase=has_phase)
+        mat_cos=mat_cos.astype(real), mat_sin=mat_sin.astype(real), real_matrix=real_matrix)

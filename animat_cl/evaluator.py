@@ -26,8 +26,13 @@ TABLEAUS = {
     "midpoint": ((0.0, 0.5, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0), 2),
     "rk4": ((0.0, 0.5, 0.5, 1.0), (1 / 6, 1 / 3, 1 / 3, 1 / 6), 4),
 }
-# Scratch reals per cell and per CPG (see the layout note in swim.cl).
+# Scratch reals per cell and per CPG (cscr and gscr in swim.cl's layout header).
 SCRATCH = {"semi-implicit-euler": (2, 2), "midpoint": (14, 8), "rk4": (14, 8)}
+# The swim kernel's arguments in order; _run binds them by these names, and
+# tests/test_kernel_args.py checks the table against the built kernel.
+KERNEL_ARGS = ("n_bodies", "n_steps", "record_every", "meta", "state", "cpg", "partner", "src", "L0", "out_len",
+               "in_idx", "rc", "rp", "rn", "rh", "deg", "mcnt", "mcos", "msin", "real_matrix",
+               "fscr", "cscr", "gscr", "yscr", "com", "status", "rec")
 
 
 class DeviceError(UserError):
@@ -217,15 +222,18 @@ class Evaluator:
         com = np.zeros(4 * n_bodies, real)
         status = np.zeros(2 * n_bodies, np.int32)
         com_d, status_d = scratch(len(com)), scratch(len(status), np.int32)
-        args = [np.int32(n_bodies), np.int32(n_steps), np.int32(record_every), buf(batch.meta),
-                state, cpg, buf(batch.partner), buf(batch.src), buf(batch.rest), buf(batch.out_len),
-                buf(batch.in_idx), buf(batch.ring_c), buf(batch.ring_p), buf(batch.ring_n),
-                buf(batch.ring_hang), buf(batch.cpg_degree), buf(batch.mat_count), buf(batch.mat_cos),
-                buf(batch.mat_sin), np.int32(batch.has_phase),
-                scratch(2 * batch.fs_size), scratch(cell_w * n_cells),
-                scratch(cpg_w * n_cpg), scratch(2 * n_cpg + n_bodies), com_d, status_d, rec]
+        args = dict(
+            n_bodies=np.int32(n_bodies), n_steps=np.int32(n_steps), record_every=np.int32(record_every),
+            meta=buf(batch.meta), state=state, cpg=cpg, partner=buf(batch.partner), src=buf(batch.src),
+            L0=buf(batch.rest), out_len=buf(batch.out_len), in_idx=buf(batch.in_idx), rc=buf(batch.ring_c),
+            rp=buf(batch.ring_p), rn=buf(batch.ring_n), rh=buf(batch.ring_hang), deg=buf(batch.cpg_degree),
+            mcnt=buf(batch.mat_count), mcos=buf(batch.mat_cos), msin=buf(batch.mat_sin),
+            real_matrix=np.int32(batch.real_matrix), fscr=scratch(2 * batch.fs_size),
+            cscr=scratch(cell_w * n_cells), gscr=scratch(cpg_w * n_cpg), yscr=scratch(2 * n_cpg + n_bodies),
+            com=com_d, status=status_d, rec=rec)
+        assert args.keys() == set(KERNEL_ARGS), "KERNEL_ARGS and the arguments bound here differ"
         local = (1,) if self.is_cpu else None
-        self.kernel(self.queue, (n_bodies,), local, *args)
+        self.kernel(self.queue, (n_bodies,), local, *(args[name] for name in KERNEL_ARGS))
         cl.enqueue_copy(self.queue, com, com_d)
         cl.enqueue_copy(self.queue, status, status_d)
         if rec_size:

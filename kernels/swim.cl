@@ -1,11 +1,32 @@
 /* The swim of a whole batch of bodies: one work-item per body, the whole time
- * loop inside (MODEL.md section 6; paper Eqs. 1-2 and 10-16).
+ * loop inside (MODEL.md section 6; paper Eqs. 1-2 and 10-16).  The numpy
+ * reference of every device function is named beside it
+ * (animat_cl/swim_reference.py); tests/test_kernel_vs_reference.py holds
+ * the two together.
  *
- * Layout (animat_cl/batch.py): per body, cell state [px | py | vx | vy] at
- * 4*cell_off, CPG state [u | v] at 2*cpg_off; force scratch [fx | fy], each
- * s+b long, at 2*(spring_off+ring_off); cell scratch CELL_W*n at
- * CELL_W*cell_off; CPG scratch CPG_W*k at CPG_W*cpg_off; muscle inputs
- * [y_u | y_v | -1], 2k+1 long, at 2*cpg_off + body.
+ * Arguments: in the order of animat_cl/evaluator.py's KERNEL_ARGS (a test
+ * compares that table with this kernel's argument names).
+ *
+ * Per-body layout (offsets from meta, animat_cl/batch.py; n cells, b ring
+ * entries, k CPGs, Do spring slots, Di in-table depth of the body):
+ *   state   [px | py | vx | vy], 4n reals at 4*cell_off
+ *   cpg     [u | v], 2k reals at 2*cpg_off
+ *   fscr    force scratch [fx | fy], m = Do*n + b + 1 reals each, at 2*fs_off:
+ *           entry d*n + i is the force of cell i's d-th owned spring, entry
+ *           Do*n + r the negated drag of ring entry r, entry m - 1 the zero
+ *           the in-table pads with
+ *   cscr    cell scratch, CELL_W*n reals at CELL_W*cell_off:
+ *             Euler (CELL_W 2):  [Fx | Fy]
+ *             RK    (CELL_W 14): [Fx | Fy] (2n), the running sum of W[s] k_s
+ *             for [x | v] (4n), stage buffers A and B, [x | v] each (4n + 4n);
+ *             stage s reads A or B (stage 0 reads the state) and writes the
+ *             other: the stages ping-pong, so no loop reads what it writes
+ *   gscr    CPG scratch, CPG_W*k reals at CPG_W*cpg_off:
+ *             Euler (CPG_W 2): [du | dv]
+ *             RK    (CPG_W 8): [du | dv], the running sum (2k), stage buffers
+ *             A and B (2k + 2k)
+ *   yscr    muscle inputs [y_u | y_v | -1], 2k + 1 reals at 2*cpg_off + body
+ *   rec     recorded frames [px | py | u | v], 2(n + k) reals each, at rec_off
  *
  * Model constants arrive as -D options (animat_cl/evaluator.py), so the
  * compiler folds them.  Every loop over cells, springs or ring entries reads
@@ -13,21 +34,28 @@
  */
 #include "common.h"
 
+/* One body's view of the batch arrays (slot-major tables: entry d*n + i). */
 typedef struct {
-    int n, b, k, Do, Di, m;
-    global const int *restrict partner, *restrict src, *restrict out_len;
-    global const real *restrict L0;
-    global const int *restrict in_idx;
-    global const int *restrict rc, *restrict rp, *restrict rn, *restrict rh;
-    global const uchar *restrict mcnt;              /* links j -> i, no phase delays */
-    global const real *restrict mcos, *restrict msin, *restrict deg;
-    int has_phase;
-    global real *restrict f;  /* force scratch [fx | fy], m = Do*n + b + 1 each */
-    global real *restrict y;  /* 2k+1 muscle inputs */
+    int n, b, k;        /* cells, ring entries, CPGs */
+    int Do, Di;         /* spring slots (most springs a cell owns), in-table depth (most entries a cell gathers) */
+    int m;              /* force-scratch length per component, Do*n + b + 1 */
+    global const int *restrict partner;  /* [d*n + i]: the other cell of cell i's d-th owned spring */
+    global const int *restrict src;      /* [d*n + i]: its muscle input in y (2k: passive, y = -1) */
+    global const int *restrict out_len;  /* [d]: cells owning more than d springs (slot d is a prefix) */
+    global const real *restrict L0;      /* [d*n + i]: its rest length */
+    global const int *restrict in_idx;   /* [d*n + i]: d-th force-scratch entry cell i subtracts (m - 1: pad) */
+    global const int *restrict rc, *restrict rp, *restrict rn;  /* ring entry r: its cell, the previous and next ring cell */
+    global const int *restrict rh;       /* [r]: 1 when rp == rn, a cell hanging on one spring */
+    global const uchar *restrict mcnt;   /* [j*k + i]: links (i, j), i.e. CPG j in N_i; used unless real_matrix */
+    global const real *restrict mcos, *restrict msin;  /* [j*k + i]: sums of cos, sin phi_ij; when real_matrix */
+    global const real *restrict deg;     /* [i]: |N_i| */
+    int real_matrix;    /* the coupling reads mcos/msin: a phase delay is non-zero, or a pair has > 255 links */
+    global real *restrict f;  /* force scratch [fx | fy] */
+    global real *restrict y;  /* muscle inputs [y_u | y_v | -1] */
 } body_t;
 
 /* Muscle inputs y = u / (rho sqrt(sigma)) clipped to [-1, 1]; y[2k] = -1 is
- * the passive entry (rest length L0). */
+ * the passive entry (rest length L0).  Reference: muscle_rest_lengths. */
 static void muscle_inputs(const body_t *B, global const real *restrict c)
 {
     for (int i = 0; i < 2 * B->k; ++i)
@@ -35,7 +63,8 @@ static void muscle_inputs(const body_t *B, global const real *restrict c)
 }
 
 /* Cell forces F = springs + dashpots + drag, from positions x = [px | py] and
- * velocities v = [vx | vy]; F = [Fx | Fy]. */
+ * velocities v = [vx | vy]; F = [Fx | Fy].  Reference: forces, drag_forces,
+ * muscle_rest_lengths. */
 static void forces(const body_t *B, global const real *restrict x, global const real *restrict v,
                    global real *restrict F)
 {
@@ -124,7 +153,7 @@ static void forces(const body_t *B, global const real *restrict x, global const 
  * pass, so each inner loop runs over receivers i contiguously, vectorises and
  * reads and writes the sums once per four columns.  Without phase delays the
  * matrix holds link counts as uchar (R = identity): an eighth of the memory
- * traffic of a double matrix. */
+ * traffic of a double matrix.  Reference: cpg_rhs. */
 static void cpg_rhs(const body_t *B, global const real *restrict c, global real *restrict g)
 {
     const int k = B->k;
@@ -144,7 +173,7 @@ static void cpg_rhs(const body_t *B, global const real *restrict c, global real 
     }
 #endif
     int j = 0;
-    if (!B->has_phase) {
+    if (!B->real_matrix) {
         for (; j + 4 <= k; j += 4) {
             global const uchar *restrict a0 = B->mcnt + j * k, *restrict a1 = a0 + k;
             global const uchar *restrict a2 = a1 + k, *restrict a3 = a2 + k;
@@ -195,6 +224,7 @@ static void cpg_rhs(const body_t *B, global const real *restrict c, global real 
     }
 }
 
+/* Mean of n coordinates: the centre of mass (Eq. 17 read as such).  Reference: swim (its com0). */
 static real centre_x(global const real *restrict px, int n)
 {
     real acc = R(0);
@@ -203,6 +233,7 @@ static real centre_x(global const real *restrict px, int n)
     return acc / (real)n;
 }
 
+/* One recorded frame [px | py | u | v].  Reference: swim (its records). */
 static void record(global real *restrict rec, global const real *restrict x, global const real *restrict c,
                    int n, int k)
 {
@@ -212,6 +243,8 @@ static void record(global real *restrict rec, global const real *restrict x, glo
         rec[2 * n + i] = c[i];
 }
 
+/* The whole swim of body get_global_id(0): t_sim / dt steps of the
+ * integrator, stopped at the first non-finite state.  Reference: swim, step. */
 __kernel void swim(const int n_bodies, const int n_steps, const int record_every,
                    global const int *restrict meta,
                    global real *restrict state, global real *restrict cpg,
@@ -222,7 +255,7 @@ __kernel void swim(const int n_bodies, const int n_steps, const int record_every
                    global const int *restrict rn, global const int *restrict rh,
                    global const real *restrict deg, global const uchar *restrict mcnt,
                    global const real *restrict mcos, global const real *restrict msin,
-                   const int has_phase,
+                   const int real_matrix,
                    global real *restrict fscr, global real *restrict cscr,
                    global real *restrict gscr, global real *restrict yscr,
                    global real *restrict com, global int *restrict status,
@@ -254,7 +287,7 @@ __kernel void swim(const int n_bodies, const int n_steps, const int record_every
     B.mcnt = mcnt + mo;
     B.mcos = mcos + mo;
     B.msin = msin + mo;
-    B.has_phase = has_phase;
+    B.real_matrix = real_matrix;
     B.f = fscr + 2 * m[M_FS_OFF];
     B.y = yscr + 2 * ko + id;
     B.f[B.m - 1] = R(0);       /* the in-table's padding entry */
