@@ -12,7 +12,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from animat_cl import Config, Genome, develop
+from animat_cl import Config, develop
 from animat_cl.analysis import (ROLES, body_symmetry, knockout, knockouts, mirror_distance, phase_spread,
                                 sample_generations, symmetry)
 from animat_cl.body import Body
