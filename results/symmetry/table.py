@@ -1,12 +1,18 @@
 """The result table of the symmetry experiment (docs/analysis.md) from the run files of a sweep folder.
 
-Per run: generations done, the last best's symmetry index, cells and CPGs,
+Per run: generations read, the last best's symmetry index, cells and CPGs,
 its 30-seed distance (``replay.robust``: the numbers of ``animat-cl replay
 --seeds 30``), and the symmetry index of the best at every ``--every``-th
-generation (mean and the last sampled ones).  Runs still being written are
-read as they stand (every finished generation is on disk).
+generation (mean, first and last sampled).  A run is read up to
+``--generations`` (150, the experiment's length), so the paper's setting can
+be read from the first 150 generations of the paper's 1000-generation runs;
+runs still being written are read as they stand (every finished generation
+is on disk).
 
-    python results/symmetry/table.py [results/symmetry/symmetry] [--every 10] [--seeds 30]
+    python results/symmetry/table.py [RUN.h5 | FOLDER ...] [--generations 150] [--every 10] [--seeds 30]
+
+Default: the paper's setting (results/paper/paper/seed1.h5, seed2.h5) and
+the mirrored arm (results/symmetry/symmetry/*.h5).
 
 Prints a markdown table.
 """
@@ -25,7 +31,10 @@ from animat_cl.replay import load_individual, robust
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("folder", nargs="?", default=str(Path(__file__).parent / "symmetry"))
+    here = Path(__file__).parent
+    ap.add_argument("runs", nargs="*", default=[str(here.parent / "paper" / "paper" / f"seed{s}.h5") for s in (1, 2)]
+                    + [str(here / "symmetry")], help="run files or folders of run files")
+    ap.add_argument("--generations", type=int, default=150, help="read every run up to this many generations")
     ap.add_argument("--every", type=int, default=10)
     ap.add_argument("--seeds", type=int, default=30)
     args = ap.parse_args()
@@ -33,9 +42,12 @@ def main():
           f"symmetry of the best, every {args.every}th generation (mean; first -> last) | "
           f"best: {args.seeds}-seed distance |")
     print("|---|---|---|---|---|---|---|---|---|---|")
-    for path in sorted(Path(args.folder).glob("*.h5")):
+    paths = [p for r in map(Path, args.runs) for p in (sorted(r.glob("*.h5")) if r.is_dir() else [r])]
+    for path in paths:
+        if not path.exists():
+            continue
         info = runfile.read_info(path)
-        last = info.generations_done - 1
+        last = min(info.generations_done, args.generations) - 1
         if last < 0:
             continue
         cfg = info.config
@@ -43,7 +55,7 @@ def main():
         sampled = sorted(set(range(0, last + 1, args.every)) | {last})
         sym = np.array([body_symmetry(load_individual(path, cfg, g).body, cfg) for g in sampled])
         r = robust(path, last, args.seeds, evaluator=Evaluator(cfg))
-        print(f"| {path.name} | {cfg.dev.maternal_x} | {cfg.dev.division} | {cfg.dev.founders} | {info.seed} | "
+        print(f"| {path.parent.name}/{path.name} | {cfg.dev.maternal_x} | {cfg.dev.division} | {cfg.dev.founders} | {info.seed} | "
               f"{last + 1} | {ind.info.n_cells}, {ind.info.n_cpg} | {body_symmetry(ind.body, cfg):.3f} | "
               f"{np.nanmean(sym):.3f}; {sym[0]:.3f} -> {sym[-1]:.3f} | {r.mean:.2f} +- {r.sd:.2f} |")
 
