@@ -18,6 +18,7 @@ every dataset's length against ``generations_done`` before a file is used.
 
 from __future__ import annotations
 
+import io
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -131,23 +132,53 @@ def _read_population(g: h5py.Group) -> Population:
 
 # ------------------------------------------------------------ file handling
 
+# HDF5 1.8 object headers (v2) carry a checksum: a flipped byte in one (and in a
+# numeric attribute, which is stored in it) is an error on reading
+LIBVER = ("v108", "latest")
+# persistent free-space tracking: the space of a replaced checkpoint is reused by
+# the next write, so the file grows with the history only
+FILE_SPACE = {"fs_strategy": "fsm", "fs_persist": True}
+
+
 def _atomic(path: Path, fill, copy_from: bool = False) -> None:
     """Write ``path`` atomically: ``fill`` an in-memory image (of the file, if ``copy_from``), then replace it.
 
-    HDF5 writes to memory only (``backing_store=False``); the bytes reach the
-    disk through ``filesafe.write_atomic``, whose OSError leaves ``path`` as it was.
+    HDF5 writes to a ``BytesIO`` only; the bytes reach the disk through
+    ``filesafe.write_atomic``, whose OSError leaves ``path`` as it was.  The
+    image is taken after the file is closed: HDF5 writes the free-space
+    manager at close, so an image taken before (the core driver's
+    ``get_file_image``, used up to 4eedef5) lost every freed block and made
+    the file grow by a whole checkpoint per generation.
     """
-    # persistent free-space tracking: the replaced checkpoint's space is reused,
-    # so the file grows with the history only
-    kw = {} if copy_from else {"fs_strategy": "fsm", "fs_persist": True}
-    # HDF5 1.8 object headers (v2) carry a checksum: a flipped byte in one (and in a
-    # numeric attribute, which is stored in it) is an error on reading
-    with h5py.File(filesafe.real_path(path), "a" if copy_from else "w", driver="core", backing_store=False,
-                   libver=("v108", "latest"), **kw) as f:
+    buf = io.BytesIO(filesafe.real_path(path).read_bytes() if copy_from else b"")
+    with h5py.File(buf, "r+" if copy_from else "w", libver=LIBVER, **({} if copy_from else FILE_SPACE)) as f:
         fill(f)
         f.flush()
-        image = f.id.get_file_image()
-    filesafe.write_atomic(path, image)
+    filesafe.write_atomic(path, buf.getvalue())
+
+
+def compact(path) -> tuple[int, int]:
+    """Rewrite run file ``path`` without its unused space; returns its size (bytes) before and after.
+
+    Every object and root attribute is copied (``H5Ocopy``: datasets keep
+    their chunks, filters and checksums) into a fresh image that replaces the
+    file atomically; what the file holds is unchanged.  Files written before
+    the free-space fix of ``_atomic`` hold about one dead checkpoint per
+    generation; ``python -m animat_cl.runfile compact RUN.h5 ...`` compacts
+    them (under each run's lock).  ``RunFileError`` for a file that fails the
+    structure check; the file is then left as it was.
+    """
+    path = Path(path)
+    with _open(path) as src:
+        _checked(src, path)
+        before = path.stat().st_size
+        buf = io.BytesIO()
+        with h5py.File(buf, "w", libver=LIBVER, **FILE_SPACE) as dst:
+            dst.attrs.update(src.attrs)
+            for name in src:
+                src.copy(src[name], dst, name=name)
+    filesafe.write_atomic(path, buf.getvalue())
+    return before, len(buf.getvalue())
 
 
 def _open(path: Path) -> h5py.File:
@@ -388,3 +419,17 @@ def read_best(path, generation: int) -> tuple[Genome, int, float, float]:
         except READ_ERRORS as e:
             raise RunFileError(f"run file {path}: best individual of generation {generation} unreadable "
                                f"({_one_line(e)})") from None
+
+
+if __name__ == "__main__":  # python -m animat_cl.runfile compact RUN.h5 ...
+    import sys
+
+    if len(sys.argv) < 3 or sys.argv[1] != "compact":
+        sys.exit("usage: python -m animat_cl.runfile compact RUN.h5 [RUN.h5 ...]")
+    for arg in sys.argv[2:]:
+        try:
+            with filesafe.run_lock(arg):
+                old_size, new_size = compact(arg)
+        except (UserError, OSError) as e:
+            sys.exit(f"error: {e}")
+        print(f"{arg}: {old_size} -> {new_size} bytes")
