@@ -96,13 +96,20 @@ def _bloat(path, blocks: int = 5):
         _old_write(path, fill)
 
 
-def test_compact_keeps_every_value_and_drops_the_dead_space(run_and_config, tmp_path):
+@pytest.fixture
+def old_file(run_and_config, tmp_path):
+    """(the run file, a copy of it with dead space as the old writer left it)."""
     src, _ = run_and_config
     path = tmp_path / "old.h5"
     shutil.copy(src, path)
     _bloat(path)
+    assert path.stat().st_size > src.stat().st_size + DEAD  # the emulated old file holds dead space
+    return src, path
+
+
+def test_compact_keeps_every_value_and_drops_the_dead_space(old_file):
+    src, path = old_file
     bloated = path.stat().st_size
-    assert bloated > src.stat().st_size + DEAD  # the emulated old file holds dead space
     before, after = runfile.compact(path)
     assert before == bloated and after == path.stat().st_size
     assert after < src.stat().st_size + 20_000  # at most the size the run had before the bloat, give or take
@@ -110,11 +117,8 @@ def test_compact_keeps_every_value_and_drops_the_dead_space(run_and_config, tmp_
     assert runfile.read_info(path).generations_done == runfile.read_info(src).generations_done
 
 
-def test_compact_from_the_command_line_takes_the_lock(run_and_config, tmp_path):
-    src, _ = run_and_config
-    path = tmp_path / "old.h5"
-    shutil.copy(src, path)
-    _bloat(path)
+def test_compact_from_the_command_line_takes_the_lock(old_file):
+    _, path = old_file
     bloated = path.stat().st_size
     cmd = [sys.executable, "-m", "animat_cl.runfile", "compact", str(path)]
     with filesafe.run_lock(path):  # a run in progress: refused, the file untouched
