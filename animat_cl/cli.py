@@ -1,4 +1,4 @@
-"""The ``animat-cl`` command line: evolve, resume, info, replay, plot, sweep, analyze, devices, config.
+"""The ``animat-cl`` command line: evolve, resume, info, replay, plot, sweep, analyze, compact, devices, config.
 
 Errors a user can cause (bad config or value, unknown device, missing,
 truncated, corrupt, damaged, read-only or busy run file, existing output)
@@ -124,6 +124,16 @@ def _workers(args) -> int:
     if not 1 <= args.workers <= MAX_WORKERS:
         raise UserError(f"--workers must be between 1 and {MAX_WORKERS}, got {args.workers}")
     return args.workers
+
+
+def _compact(args) -> int:
+    from . import filesafe, runfile
+
+    for run in args.runs:
+        with filesafe.run_lock(run):  # a run being written is refused, not rewritten under its writer
+            before, after = runfile.compact(run)
+        print(f"{run}: {before} -> {after} bytes")
+    return 0
 
 
 def _floats(a) -> list:
@@ -338,6 +348,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_sweep)
 
     cli_analyze.add_parser(sub)
+
+    p = sub.add_parser("compact", help="rewrite run files without the dead space older versions left (docs/run-file.md)")
+    p.add_argument("runs", nargs="+", metavar="RUN.h5")
+    p.set_defaults(func=_compact)
 
     p = sub.add_parser("devices", help="list the OpenCL devices (for --device / PYOPENCL_CTX)")
     p.add_argument("--json", action="store_true")

@@ -161,24 +161,25 @@ def compact(path) -> tuple[int, int]:
     """Rewrite run file ``path`` without its unused space; returns its size (bytes) before and after.
 
     Every object and root attribute is copied (``H5Ocopy``: datasets keep
-    their chunks, filters and checksums) into a fresh image that replaces the
-    file atomically; what the file holds is unchanged.  Files written before
-    the free-space fix of ``_atomic`` hold about one dead checkpoint per
-    generation; ``python -m animat_cl.runfile compact RUN.h5 ...`` compacts
-    them (under each run's lock).  ``RunFileError`` for a file that fails the
-    structure check; the file is then left as it was.
+    their chunks, filters and checksums) into a fresh image (``_atomic``)
+    that replaces the file; what the file holds is unchanged.  Files written
+    before the free-space fix of ``_atomic`` hold about one dead checkpoint
+    per generation; ``animat-cl compact RUN.h5 ...`` compacts them (under
+    each run's lock).  ``RunFileError`` for a file that fails the structure
+    check; the file is then left as it was.
     """
     path = Path(path)
     with _open(path) as src:
         _checked(src, path)
         before = path.stat().st_size
-        buf = io.BytesIO()
-        with h5py.File(buf, "w", libver=LIBVER, **FILE_SPACE) as dst:
+
+        def fill(dst):
             dst.attrs.update(src.attrs)
             for name in src:
                 src.copy(src[name], dst, name=name)
-    filesafe.write_atomic(path, buf.getvalue())
-    return before, len(buf.getvalue())
+
+        _atomic(path, fill)
+    return before, path.stat().st_size
 
 
 def _open(path: Path) -> h5py.File:
@@ -420,16 +421,3 @@ def read_best(path, generation: int) -> tuple[Genome, int, float, float]:
             raise RunFileError(f"run file {path}: best individual of generation {generation} unreadable "
                                f"({_one_line(e)})") from None
 
-
-if __name__ == "__main__":  # python -m animat_cl.runfile compact RUN.h5 ...
-    import sys
-
-    if len(sys.argv) < 3 or sys.argv[1] != "compact":
-        sys.exit("usage: python -m animat_cl.runfile compact RUN.h5 [RUN.h5 ...]")
-    for arg in sys.argv[2:]:
-        try:
-            with filesafe.run_lock(arg):
-                old_size, new_size = compact(arg)
-        except (UserError, OSError) as e:
-            sys.exit(f"error: {e}")
-        print(f"{arg}: {old_size} -> {new_size} bytes")

@@ -120,10 +120,10 @@ def test_compact_keeps_every_value_and_drops_the_dead_space(old_file):
 def test_compact_from_the_command_line_takes_the_lock(old_file):
     _, path = old_file
     bloated = path.stat().st_size
-    cmd = [sys.executable, "-m", "animat_cl.runfile", "compact", str(path)]
+    cmd = [sys.executable, "-m", "animat_cl.cli", "compact", str(path)]
     with filesafe.run_lock(path):  # a run in progress: refused, the file untouched
         held = subprocess.run(cmd, capture_output=True, text=True)
-    assert held.returncode != 0 and "lock" in held.stderr and path.stat().st_size == bloated
+    assert held.returncode == 2 and "lock" in held.stderr and path.stat().st_size == bloated
     done = subprocess.run(cmd, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     assert path.stat().st_size < bloated - DEAD and f"{bloated} ->" in done.stdout
