@@ -194,6 +194,12 @@ class Outcome:
         d = self.distances[np.isfinite(self.distances)]
         return float(d.mean()) if len(d) else math.nan
 
+    @property
+    def distance_sd(self) -> float:
+        """Sample sd (ddof 1) of the finite distances; NaN for fewer than two."""
+        d = self.distances[np.isfinite(self.distances)]
+        return float(d.std(ddof=1)) if len(d) > 1 else math.nan
+
 
 @dataclass
 class GeneEffect:
@@ -248,6 +254,19 @@ def _outcome(embryo: Embryo, built: list, config: Config, n: int) -> tuple[Outco
     out = Outcome(embryo.n_cells, int(embryo.is_cpg.sum()), outside, links, case, body_symmetry(body, config),
                   np.full(n, np.nan))
     return out, [b for b, _ in built] if case in SWIM_CASES else []
+
+
+def _swim_pending(pending: list, evaluator) -> None:
+    """Swim every ``(Outcome, bodies)`` of ``pending`` in ONE launch and fill each outcome's distances."""
+    bodies = [b for _, bs in pending for b in bs]
+    if not bodies:
+        return
+    res = evaluator.evaluate(bodies)
+    dist, at = np.where(res.diverged, np.nan, res.distance), 0
+    for out, bs in pending:
+        if bs:
+            out.distances[:] = dist[at:at + len(bs)]
+            at += len(bs)
 
 
 def _same_geometry(a: Embryo, b: Embryo) -> bool:
@@ -316,15 +335,7 @@ def knockouts(genome: Genome, config: Config, seeds, evaluator) -> Knockouts:
             pending.append((out, bodies))
         effects.append(GeneEffect(k, " ".join(KIND_NAMES[c] for c in kinds[units]), int(units[0]), int(units[-1]),
                                   "", out, not same_geo, ctrl, intact))
-    bodies = [b for _, bs in pending for b in bs]
-    if bodies:
-        res = evaluator.evaluate(bodies)
-        dist = np.where(res.diverged, np.nan, res.distance)
-        at = 0
-        for out, bs in pending:
-            if bs:
-                out.distances[:] = dist[at:at + len(bs)]
-                at += len(bs)
+    _swim_pending(pending, evaluator)
     for e in effects:
         e.role = _role(intact, e.outcome, e.geometry_changed, e.controller_changed)
     return Knockouts(intact, effects, seeds)
@@ -374,21 +385,9 @@ def evolutionary_path(path, generations, n_seeds: int, evaluator) -> Evolutionar
             spread = phase_spread(phase_shifts(valid_frames(trajectory(ind, config, evaluator)).cpg))
         rows.append((out, spread))
         pending.append((out, bodies))
-    bodies = [b for _, bs in pending for b in bs]
-    if bodies:
-        res = evaluator.evaluate(bodies)
-        dist, at = np.where(res.diverged, np.nan, res.distance), 0
-        for out, bs in pending:
-            if bs:
-                out.distances[:] = dist[at:at + len(bs)]
-                at += len(bs)
-
-    def sd(o):
-        d = o.distances[np.isfinite(o.distances)]
-        return float(d.std(ddof=1)) if len(d) > 1 else math.nan
-
+    _swim_pending(pending, evaluator)
     outs = [o for o, _ in rows]
     return EvolutionaryPath(np.array(gens), np.array([o.n_cells for o in outs]), np.array([o.n_cpg for o in outs]),
                             np.array([o.n_links for o in outs]), np.array([o.symmetry for o in outs]),
                             np.array([p for _, p in rows]), np.array([o.distance_mean for o in outs]),
-                            np.array([sd(o) for o in outs]), n_seeds)
+                            np.array([o.distance_sd for o in outs]), n_seeds)

@@ -14,7 +14,7 @@ import matplotlib
 import numpy as np
 from matplotlib.patches import Patch
 
-from .analysis import ROLES, EvolutionaryPath, Knockouts
+from .analysis import ROLES, EvolutionaryPath, GeneEffect, Knockouts
 from .plots import _figure, _save
 
 ROLE_COLORS = {"lethal": "black", "morphology": "tab:orange", "control": "tab:blue", "both": "tab:purple",
@@ -38,14 +38,10 @@ def short_units(units: str, width: int = 30) -> str:
 
 def knockout_rows(ko: Knockouts) -> list[dict]:
     """knockout.csv: the intact genome first (gene "intact", changes 0), then one row per gene."""
-    rows = [e.row() for e in ko.genes]
     i = ko.intact
-    intact = {"gene": "intact", "units": "", "first_unit": -1, "last_unit": -1, "role": "", "case": i.case,
-              "n_cells": i.n_cells, "d_cells": 0, "n_cpg": i.n_cpg, "d_cpg": 0, "n_outside": i.n_outside,
-              "d_outside": 0, "n_links": i.n_links, "d_links": 0.0, "symmetry": i.symmetry,
-              "distance_mean": i.distance_mean, "distance_change": 0.0, "geometry_changed": False,
-              "controller_changed": False}
-    return [intact] + rows
+    intact = GeneEffect("intact", "", -1, -1, "", i, False, False, i).row()
+    intact["distance_change"] = 0.0  # also when the intact genome does not swim (NaN - NaN)
+    return [intact] + [e.row() for e in ko.genes]
 
 
 def write_knockout_csv(ko: Knockouts, path: Path) -> Path:

@@ -51,12 +51,13 @@ def main():
         if last < 0:
             continue
         cfg = info.config
-        ind = load_individual(path, cfg, last)
-        sampled = sorted(set(range(0, last + 1, args.every)) | {last})
-        sym = np.array([body_symmetry(load_individual(path, cfg, g).body, cfg) for g in sampled])
+        sampled = sorted(set(range(0, last + 1, args.every)) | {last})  # the last best comes last
+        inds = [load_individual(path, cfg, g) for g in sampled]
+        sym = np.array([body_symmetry(i.body, cfg) for i in inds])
+        ind = inds[-1]
         r = robust(path, last, args.seeds, evaluator=Evaluator(cfg))
         print(f"| {path.parent.name}/{path.name} | {cfg.dev.maternal_x} | {cfg.dev.division} | {cfg.dev.founders} | {info.seed} | "
-              f"{last + 1} | {ind.info.n_cells}, {ind.info.n_cpg} | {body_symmetry(ind.body, cfg):.3f} | "
+              f"{last + 1} | {ind.info.n_cells}, {ind.info.n_cpg} | {sym[-1]:.3f} | "
               f"{np.nanmean(sym):.3f}; {sym[0]:.3f} -> {sym[-1]:.3f} | {r.mean:.2f} +- {r.sd:.2f} |")
 
 
