@@ -4,8 +4,10 @@ Per run: generations done, the stored best distance of the last generation,
 its 30-seed mean ± sd (the run's stored robust figure when it has one for
 that generation, else ``replay.robust``), the first generation whose stored
 best is elongated (length / width > 3 along its principal axes and at least
-two cells across, ``analysis.shape``), that last best's cells and CPGs, and
-the mean seconds per generation.
+two cells across, ``analysis.shape``), that last best's cells and CPGs, its
+rear flare and whether that makes a tail-fin-like triangle (``tailfin``:
+the end that trails in its recorded swim), and the mean seconds per
+generation.
 
     python bench/reproduction.py results/paper/paper/seed*.h5 [--seeds 30] [--every 1] [--markdown]
 
@@ -23,7 +25,8 @@ import numpy as np
 
 from animat_cl import Evaluator, runfile
 from animat_cl.analysis import shape
-from animat_cl.replay import load_individual, robust
+from animat_cl.replay import load_individual, robust, trajectory, valid_frames
+from animat_cl.tailfin import FIN_RATIO, rear_flare_of_swim
 
 PAPER = (53.9, 82.3, 53.5, 62.2)  # the paper's final best distances, runs 1-4 (1000 generations)
 ELONGATED = 3.0                   # length / width above this, and two or more cells across
@@ -51,6 +54,10 @@ def row(path, n_seeds: int, every: int) -> dict:
         r = {"mean": rb.mean, "sd": rb.sd, "seeds": n_seeds}
     g_el, s_el = first_elongated(path, config, done, every)
     s = shape(ind.body, config.body.rest_normal) if ind.body is not None else None
+    flare = float("nan")
+    if ind.body is not None and ind.swims:
+        fr = valid_frames(trajectory(ind, config))
+        flare = rear_flare_of_swim(ind.body.positions, fr.positions) if len(fr.t) >= 2 else flare
     return {"bench": "reproduction", "run": str(path), "seed": info.seed, "generations_done": done,
             "stored_best_distance": float(info.history["best_distance"][last]),
             "robust_mean": r["mean"], "robust_sd": r["sd"], "robust_seeds": r["seeds"],
@@ -59,6 +66,7 @@ def row(path, n_seeds: int, every: int) -> dict:
             "cells": ind.body.n_cells if ind.body is not None else None,
             "cpgs": ind.body.n_cpg if ind.body is not None else None,
             "last_aspect": round(s.aspect, 2) if s else None, "last_cells_across": s.cells_across if s else None,
+            "rear_flare": None if np.isnan(flare) else round(flare, 2), "tail_fin": bool(flare >= FIN_RATIO),
             "seconds_per_generation": float(np.mean(info.history["seconds_total"])),
             "machine": {"host": platform.node(), "cores": os.cpu_count(), "python": platform.python_version()}}
 
@@ -75,13 +83,14 @@ def main():
         print(json.dumps(r), flush=True)
     if args.markdown:
         print("\n| run | paper: final best (gen 999) | ours: generations done | stored best | 30 seeds: mean ± sd "
-              "| first elongated (gen) | cells | CPGs | length / width | s per generation |")
-        print("|---|---|---|---|---|---|---|---|---|---|")
+              "| first elongated (gen) | cells | CPGs | length / width | rear flare (tail fin) | s per generation |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|")
         for i, r in enumerate(rows):
             paper = PAPER[i] if i < len(PAPER) else float("nan")
             print(f"| seed {r['seed']} | {paper} | {r['generations_done']} | {r['stored_best_distance']:.2f} | "
                   f"{r['robust_mean']:.2f} ± {r['robust_sd']:.2f} | {r['first_elongated_generation']} | "
-                  f"{r['cells']} | {r['cpgs']} | {r['last_aspect']} | {r['seconds_per_generation']:.1f} |")
+                  f"{r['cells']} | {r['cpgs']} | {r['last_aspect']} | {r['rear_flare']} "
+                  f"({'yes' if r['tail_fin'] else 'no'}) | {r['seconds_per_generation']:.1f} |")
 
 
 if __name__ == "__main__":
