@@ -11,8 +11,10 @@ every body for the default t_sim in float64 and float32 and, unless
 summary the relative distance differences |d32 - d64| / d64 and
 |d64 - d_ref| / d_ref, and how many bodies' float32 distance is more than
 ``--tolerance`` (2 %, the convergence criterion of docs/model.md) off.
+It also times the two precisions' swims of all the bodies, alternated
+``--repeat`` times in one process (the fastest of each; ``f32_over_f64``).
 
-    python bench/precision.py [RUN.h5 ...] [--t-sim 500] [--no-reference] [--tolerance 0.02]
+    python bench/precision.py [RUN.h5 ...] [--t-sim 500] [--no-reference] [--tolerance 0.02] [--repeat 2]
 
 Prints one JSON line.
 """
@@ -65,6 +67,7 @@ def main():
     ap.add_argument("--no-reference", action="store_true")
     ap.add_argument("--tolerance", type=float, default=0.02)
     ap.add_argument("--device", default=None)
+    ap.add_argument("--repeat", type=int, default=1, help="timed swims per precision, alternated")
     args = ap.parse_args()
     config = Config() if args.t_sim is None else Config().replace(swim={"t_sim": args.t_sim})
     bodies = {f"fixture/{k}": b for k, b in load_evolved().items()}
@@ -73,8 +76,15 @@ def main():
     names = list(bodies)
     ev64 = Evaluator(config, device=args.device)
     ev32 = Evaluator(config.replace(swim={"precision": "float32"}), device=args.device)
-    d64 = ev64.evaluate([bodies[n] for n in names]).distance
-    d32 = ev32.evaluate([bodies[n] for n in names]).distance
+    batch = [bodies[n] for n in names]
+    ev64.evaluate(batch[:1])  # builds and caches each program before the timed swims
+    ev32.evaluate(batch[:1])
+    t64, t32 = [], []
+    for _ in range(max(1, args.repeat)):
+        r64, r32 = ev64.evaluate(batch), ev32.evaluate(batch)
+        t64.append(r64.seconds)
+        t32.append(r32.seconds)
+    d64, d32 = r64.distance, r32.distance
     t0 = time.perf_counter()
     dref = (np.full(len(names), np.nan) if args.no_reference
             else np.array([swim(bodies[n], config)[0] for n in names]))
@@ -88,6 +98,8 @@ def main():
            "f32_off_by_more_than_tolerance": int(np.sum(f32 > args.tolerance)), "tolerance": args.tolerance,
            "f64_vs_reference_median": None if args.no_reference else float(np.nanmedian(f64)),
            "f64_vs_reference_max": None if args.no_reference else float(np.nanmax(f64)),
+           "swim_f64_s": round(min(t64), 3), "swim_f32_s": round(min(t32), 3),
+           "f32_over_f64": round(min(t32) / min(t64), 3), "repeat": max(1, args.repeat),
            "reference_s": round(time.perf_counter() - t0, 1), "rows": rows,
            "machine": {"host": platform.node(), "cores": os.cpu_count(), "python": platform.python_version()}}
     print(json.dumps(out))

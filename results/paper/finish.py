@@ -1,0 +1,81 @@
+"""Finish the paper's reproduction once the four runs reach generation 1000 (docs/reproduction.md).
+
+    python results/paper/finish.py [RUN.h5 ...] [--out results/paper/figures] [--allow-partial]
+
+1. Checks that every run file (default: the sweep's, results/paper/paper/seed*.h5) has
+   finished its ``es.generations``; ``--allow-partial`` goes on with
+   unfinished runs (to try this script; the figures are then of the runs as
+   they stand).
+2. Picks the best run: the largest 30-seed mean distance of its last best
+   (the robust figure a finished run stores; otherwise ``replay.robust``).
+3. ``animat-cl plot BEST OTHERS... --out OUT --generations 90,200,500,999``:
+   Fig. 5 with all four fitness curves, and Figs. 6-8, 10, 11 and the
+   animation of the best run.
+4. ``animat-cl analyze BEST --out OUT/analysis``.
+5. Prints the table of docs/reproduction.md (``bench/reproduction.py --markdown``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+from pathlib import Path
+
+from animat_cl import runfile
+from animat_cl.replay import ROBUST_SEEDS, robust
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent.parent
+RUNS = sorted((HERE / "paper").glob("seed*.h5"))
+PAPER_GENERATIONS = (90, 200, 500, 999)  # morphology.png (Fig. 6): the paper's stages and the end
+
+
+def robust_mean(path: Path) -> float:
+    info = runfile.read_info(path)
+    last = info.generations_done - 1
+    if info.robust and info.robust["generation"] == last:
+        return float(info.robust["mean"])
+    return float(robust(path, last, ROBUST_SEEDS).mean)
+
+
+def run(cmd: list[str]) -> None:
+    print("+", " ".join(cmd), flush=True)
+    subprocess.run(cmd, check=True)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("runs", nargs="*", type=Path, help="run files (default: the sweep's)")
+    ap.add_argument("--out", default=str(HERE / "figures"))
+    ap.add_argument("--allow-partial", action="store_true", help="go on with unfinished runs")
+    args = ap.parse_args()
+    runs = args.runs or RUNS
+    if not runs:
+        print(f"no run files in {HERE / 'paper'}: run `animat-cl sweep {HERE / 'paper.toml'}` first", file=sys.stderr)
+        return 2
+    infos = {p: runfile.read_info(p) for p in runs}
+    short = [f"{p.name} at {i.generations_done} of {i.config.es.generations}" for p, i in infos.items()
+             if i.generations_done < i.config.es.generations]
+    if short and not args.allow_partial:
+        print("unfinished: " + ", ".join(short) + f"; resume with `animat-cl sweep {HERE / 'paper.toml'}`",
+              file=sys.stderr)
+        return 2
+    means = {p: robust_mean(p) for p in runs}
+    best = max(runs, key=lambda p: means[p])
+    for p in runs:
+        print(f"{p.name}: {infos[p].generations_done} generations, 30-seed mean {means[p]:.2f}"
+              + ("  <- best" if p == best else ""), flush=True)
+    done = infos[best].generations_done
+    gens = sorted({min(g, done - 1) for g in PAPER_GENERATIONS})
+    cli = [sys.executable, "-m", "animat_cl.cli"]
+    out = Path(args.out)
+    run(cli + ["plot", str(best), *[str(p) for p in runs if p != best], "--out", str(out),
+               "--generations", ",".join(map(str, gens))])
+    run(cli + ["analyze", str(best), "--out", str(out / "analysis")])
+    run([sys.executable, str(ROOT / "bench" / "reproduction.py"), *map(str, runs), "--every", "5", "--markdown"])
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
