@@ -1,0 +1,96 @@
+"""Two versions of kernels/ side by side: swim time and bit-identity on one evolved generation.
+
+A kernel change that must not change results (runs under way, replays) is
+tried by copying kernels/ to a folder, editing the copy, and running
+
+    python bench/kernel_ab.py kernels /tmp/kernels-b [RUN.h5] [--legacy] [--repeat 3] [--bodies N]
+
+Both versions are built into their own ``Evaluator`` in this one process
+and swim the same bodies (the next generation's offspring of the run
+file's checkpoint, as bench/generation.py makes them; default: the
+reference run), alternated ``--repeat`` times, so the machine's drift hits
+both alike.  Reported: the fastest swim of each, ``b_over_a``, and whether
+every distance is bit for bit the same (``identical``; otherwise the
+largest difference).  On a noisy machine, run it again with A and B swapped:
+a version run second was 3-6 % slower in this project's measurements.
+Prints one JSON line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+from pathlib import Path
+
+import numpy as np
+
+import animat_cl.evaluator as evaluator
+from animat_cl import Config, develop, es, runfile
+from animat_cl.fitness import SWIM_CASES, build_body
+
+REFERENCE = Path(__file__).resolve().parent.parent / "results" / "run-seed1.h5"
+
+
+def offspring_bodies(path, config, limit: int | None):
+    state = runfile.load_state(path)
+    off = es.ask(state, config)
+    bodies = []
+    for g, s in zip(off.genomes, off.seed):
+        body, case = build_body(develop(g, config), config, int(s))
+        if case in SWIM_CASES:
+            bodies.append(body)
+        if limit and len(bodies) >= limit:
+            break
+    return bodies
+
+
+def built(config, kernel_dir: Path, device):
+    """An Evaluator whose program is built from ``kernel_dir``/swim.cl (and its includes)."""
+    if not (kernel_dir / "swim.cl").is_file():
+        raise SystemExit(f"{kernel_dir}: no swim.cl")
+    saved = evaluator.kernel_dir
+    evaluator.kernel_dir = lambda: kernel_dir
+    try:
+        return evaluator.Evaluator(config, device=device)
+    finally:
+        evaluator.kernel_dir = saved
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("a", type=Path, help="kernel folder A (e.g. kernels)")
+    ap.add_argument("b", type=Path, help="kernel folder B")
+    ap.add_argument("run", nargs="?", default=str(REFERENCE))
+    ap.add_argument("--legacy", action="store_true", help="the run file's own config, not today's defaults")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--bodies", type=int, default=None, help="swim only the first N swimmable offspring")
+    ap.add_argument("--device", default=None)
+    args = ap.parse_args()
+    stored, _ = runfile.read_config(args.run)
+    config = stored if args.legacy else Config()
+    bodies = offspring_bodies(args.run, config, args.bodies)
+    evs = [built(config, d.resolve(), args.device) for d in (args.a, args.b)]
+    for ev in evs:
+        ev.evaluate(bodies[:1])
+    times, dist = ([], []), [None, None]
+    for _ in range(max(1, args.repeat)):
+        for i, ev in enumerate(evs):
+            r = ev.evaluate(bodies)
+            times[i].append(r.seconds)
+            dist[i] = r.distance
+    same = bool(np.array_equal(dist[0], dist[1], equal_nan=True))
+    diff = np.abs(dist[0] - dist[1])
+    print(json.dumps({
+        "bench": "kernel_ab", "a": str(args.a), "b": str(args.b), "run": str(args.run), "legacy": args.legacy,
+        "bodies": len(bodies), "cells": sum(b.n_cells for b in bodies), "cpgs": sum(b.n_cpg for b in bodies),
+        "a_s": [round(t, 3) for t in times[0]], "b_s": [round(t, 3) for t in times[1]],
+        "b_over_a": round(min(times[1]) / min(times[0]), 3), "identical": same,
+        "max_abs_difference": None if same else float(np.nanmax(diff)) if np.any(np.isfinite(diff)) else "nan",
+        "machine": {"host": platform.node(), "cores": os.cpu_count(), "python": platform.python_version(),
+                    "device": evs[0].device_name}}), flush=True)
+
+
+if __name__ == "__main__":
+    main()
