@@ -151,7 +151,9 @@ def _info(args) -> int:
             "device": info.device, "package_version": info.version, "config": info.config.to_dict(),
             "best_fitness": _floats(h["best_fitness"]), "best_distance": _floats(h["best_distance"]),
             "median_fitness": _floats(h["median_fitness"]), "swimmers": [int(x) for x in h["swimmers"]],
-            "seconds_total": _floats(h["seconds_total"]), **_robust_keys(info.robust)}))
+            "seconds_total": _floats(h["seconds_total"]),
+            **{k: _floats(h[k]) for k in ("sigma_min", "sigma_median", "sigma_max") if k in h},
+            **_robust_keys(info.robust)}))
         return 0
     es = info.config.es
     print(f"{info.path}: animat-cl {info.version} run, seed {info.seed}, device {info.device}")
@@ -162,6 +164,9 @@ def _info(args) -> int:
               f"best distance {_num(h['best_distance'][g])}, swimmers {int(h['swimmers'][g])}")
         print(f"  seconds per generation: mean {h['seconds_total'].mean():.1f} "
               f"(develop {h['seconds_develop'].mean():.1f}, swim {h['seconds_swim'].mean():.1f})")
+        if "sigma_median" in h:  # a collapsing step size stalls the search (docs/reproduction.md)
+            print(f"  offspring step size sigma, median: {h['sigma_median'][0]:.3g} at generation 0, "
+                  f"{h['sigma_median'][g]:.3g} at {g} (min {h['sigma_min'][g]:.3g}, max {h['sigma_max'][g]:.3g})")
     r = info.robust
     if r is not None:
         print(f"  robust distance of the best of generation {r['generation']} (quote this): "

@@ -137,6 +137,22 @@ def test_info_text_summary(cli_run, capsys):
     assert main(["info", str(run)]) == 0
     out = capsys.readouterr().out
     assert "seed 11" in out and "3 of 3 generations done" in out and "last generation 2" in out
+    sigma = runfile.read_info(run).history["sigma_median"]
+    assert f"median: {sigma[0]:.3g} at generation 0, {sigma[2]:.3g} at 2" in out
+
+
+@needs_device
+def test_info_json_gives_the_stored_step_sizes(cli_run, capsys):
+    run, _ = cli_run
+    assert main(["info", str(run), "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    with h5py.File(run, "r") as f:
+        for key in ("sigma_min", "sigma_median", "sigma_max"):
+            np.testing.assert_array_equal(got[key], f[f"generations/{key}"][()], err_msg=key)
+    lo, mid, hi = (np.array(got[k]) for k in ("sigma_min", "sigma_median", "sigma_max"))
+    assert np.all(lo <= mid) and np.all(mid <= hi) and np.any(lo < hi)
+    sigma0 = Config.from_dict(got["config"]).es.sigma_init  # generation 0: every genome at sigma_init
+    assert lo[0] == mid[0] == hi[0] == sigma0
 
 
 @needs_device
