@@ -12,21 +12,18 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import signal
 import sys
 import threading
 
-import numpy as np
-
 from . import __version__, cli_analyze
+from .cli_inspect import info as _info, num as _num, replay as _replay
 from .config import Config, field_docs
 from .errors import UserError
 
 EXIT_USAGE = 2
 WORKERS_HELP = "processes that develop the genomes (default: one per core; results do not depend on it)"
-MAX_REPLAY_SEEDS = 100_000
 EXIT_INTERRUPTED = 130
 EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE: what a shell reports for a writer whose reader went away
 
@@ -37,10 +34,6 @@ class _Interrupted(Exception):
 
 def _on_signal(signum, frame):  # SIGTERM: stop like Ctrl-C; the run file keeps the last whole generation
     raise _Interrupted()
-
-
-def _num(x) -> str:
-    return "nan" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.4g}"
 
 
 def _progress(total: int, start: int, quiet: bool):
@@ -133,87 +126,6 @@ def _compact(args) -> int:
         with filesafe.run_lock(run):  # a run being written is refused, not rewritten under its writer
             before, after = runfile.compact(run)
         print(f"{run}: {before} -> {after} bytes")
-    return 0
-
-
-def _floats(a) -> list:
-    return [None if math.isnan(float(x)) else float(x) for x in a]
-
-
-def _info(args) -> int:
-    from . import runfile
-
-    info = runfile.read_info(args.run)
-    h = info.history
-    if args.json:
-        print(json.dumps({
-            "path": str(info.path), "generations_done": info.generations_done, "seed": info.seed,
-            "device": info.device, "package_version": info.version, "config": info.config.to_dict(),
-            "best_fitness": _floats(h["best_fitness"]), "best_distance": _floats(h["best_distance"]),
-            "median_fitness": _floats(h["median_fitness"]), "swimmers": [int(x) for x in h["swimmers"]],
-            "seconds_total": _floats(h["seconds_total"]),
-            **{k: _floats(h[k]) for k in ("sigma_min", "sigma_median", "sigma_max") if k in h},
-            **_robust_keys(info.robust)}))
-        return 0
-    es = info.config.es
-    print(f"{info.path}: animat-cl {info.version} run, seed {info.seed}, device {info.device}")
-    print(f"  mu {es.mu}, lambda {es.lam}; {info.generations_done} of {es.generations} generations done")
-    if info.generations_done:
-        g = info.generations_done - 1
-        print(f"  last generation {g}: best fitness {_num(h['best_fitness'][g])}, "
-              f"best distance {_num(h['best_distance'][g])}, swimmers {int(h['swimmers'][g])}")
-        print(f"  seconds per generation: mean {h['seconds_total'].mean():.1f} "
-              f"(develop {h['seconds_develop'].mean():.1f}, swim {h['seconds_swim'].mean():.1f})")
-        if "sigma_median" in h:  # a collapsing step size stalls the search (docs/reproduction.md)
-            print(f"  offspring step size sigma, median: {h['sigma_median'][0]:.3g} at generation 0, "
-                  f"{h['sigma_median'][g]:.3g} at {g} (min {h['sigma_min'][g]:.3g}, max {h['sigma_max'][g]:.3g})")
-    r = info.robust
-    if r is not None:
-        print(f"  robust distance of the best of generation {r['generation']} (quote this): "
-              f"{_num(r['mean'])} +- {_num(r['sd'])} over {r['seeds']} eval seeds (min {_num(r['min'])}, "
-              f"max {_num(r['max'])})")
-    return 0
-
-
-def _robust_keys(r) -> dict:
-    """The robust figure for ``info --json`` (None before a run has reached its end)."""
-    if r is None:
-        return {"robust_mean": None, "robust_sd": None, "robust_seeds": None, "robust_generation": None}
-    return {"robust_mean": _floats([r["mean"]])[0], "robust_sd": _floats([r["sd"]])[0],
-            "robust_seeds": r["seeds"], "robust_generation": r["generation"]}
-
-
-def _replay(args) -> int:
-    from . import replay, runfile
-    from .evaluator import Evaluator
-
-    config, _ = runfile.read_config(args.run)
-    done = runfile.read_info(args.run).generations_done
-    if done == 0:
-        raise runfile.RunFileError(f"run file {args.run} holds no generation yet; nothing to replay")
-    if args.seeds is not None and not 1 <= args.seeds <= MAX_REPLAY_SEEDS:
-        raise UserError(f"--seeds must be between 1 and {MAX_REPLAY_SEEDS}, got {args.seeds}")
-    gen = done - 1 if args.generation is None else args.generation
-    ind = replay.load_individual(args.run, config, gen)
-    evaluator = Evaluator(config, device=args.device)
-    stored, recomputed = ind.distance, replay.swim_distance(ind, evaluator)
-    same = (math.isnan(stored) and math.isnan(recomputed)) or stored == recomputed
-    out = {"generation": gen, "case": ind.case, "stored_fitness": ind.fitness,
-           "stored_distance": None if math.isnan(stored) else stored,
-           "recomputed_distance": None if math.isnan(recomputed) else recomputed, "identical": same}
-    if args.seeds:
-        r = replay.robust(args.run, gen, args.seeds, evaluator=evaluator)
-        out.update({"seeds": [int(x) for x in r.seeds], "distances": _floats(r.distances),
-                    **{k: _floats([getattr(r, k)])[0] for k in ("mean", "sd", "min", "max")}})
-    if args.json:
-        print(json.dumps(out))
-        return 0
-    print(f"generation {gen}: case {ind.case}, stored distance {_num(stored)}, recomputed {_num(recomputed)}"
-          f" ({'identical' if same else 'DIFFERENT'})")
-    if args.seeds:
-        swum = int(np.isfinite(r.distances).sum())
-        print(f"{args.seeds} fresh eval seeds ({swum} swam): mean {_num(r.mean)}, sd {_num(r.sd)}, "
-              f"min {_num(r.min)}, max {_num(r.max)}")
     return 0
 
 
