@@ -100,8 +100,11 @@ def test_mirrored_cue_alone_changes_what_cells_sense():
 
 
 def test_all_three_together_grow_a_mirror_image_and_the_paper_does_not():
+    # a mirror image up to round-off: the relaxation sums each cell's pair forces in the order of the
+    # pair list (cell indices), which is not its mirror cell's order (gap 0.0 on the Intel machine of
+    # 16 Dec, 1.6e-14 on this AMD EPYC on 17 Dec, from step 5); the paper's embryo is more than 1 off
     gap, cpg = mirror_gap(develop(ASYM, cfg(steps=6, **BILATERAL)))
-    assert gap == 0.0 and cpg == 0
+    assert gap < 1e-9 and cpg == 0
     e = develop(ASYM, cfg(steps=6))
     assert e.n_cells >= 10 and mirror_gap(e)[0] > 1.0
     # one option alone is not enough
