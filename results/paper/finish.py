@@ -23,6 +23,7 @@ import sys
 from pathlib import Path
 
 from animat_cl import runfile
+from animat_cl.errors import UserError
 from animat_cl.replay import ROBUST_SEEDS, robust
 
 HERE = Path(__file__).resolve().parent
@@ -78,4 +79,10 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except (UserError, OSError) as e:  # a missing, corrupt or busy run file: one line, as animat-cl does
+        print(f"finish.py: {e}", file=sys.stderr)
+        sys.exit(2)
+    except subprocess.CalledProcessError as e:
+        sys.exit(e.returncode)
