@@ -65,8 +65,9 @@ def run(args) -> int:
     from . import analysis, runfile
     from .evaluator import Evaluator
     from .plots_analysis import knockout_rows, write_analysis
-    from .replay import robust_seeds
+    from .replay import load_individual, robust_seeds, trajectory, valid_frames
     from .sweep.summary import format_table
+    from .tailfin import FIN_RATIO, rear_flare_of_swim
 
     config, run_seed, gen, out = _check(args)
     evaluator = Evaluator(config, device=args.device)
@@ -75,6 +76,11 @@ def run(args) -> int:
     gens = analysis.sample_generations(gen, args.path_generations)
     evo = analysis.evolutionary_path(args.run, gens, args.seeds, evaluator)
     files = write_analysis(ko, evo, out, f"{args.run}, best of generation {gen}")
+    best, flare = load_individual(args.run, config, gen), float("nan")  # the tail-fin measure, docs/analysis.md
+    if best.swims:
+        frames = valid_frames(trajectory(best, config, evaluator))
+        flare = rear_flare_of_swim(best.body.positions, frames.positions) if len(frames.t) >= 2 else flare
+    fin = bool(flare >= FIN_RATIO)
     i = ko.intact
     roles = {r: sum(e.role == r for e in ko.genes) for r in analysis.ROLES}
     if args.json:
@@ -85,11 +91,13 @@ def run(args) -> int:
         print(json.dumps({"run": str(args.run), "generation": gen, "seeds": args.seeds, "case": i.case,
                           "n_cells": i.n_cells, "n_cpg": i.n_cpg, "n_outside": i.n_outside,
                           "n_links": i.n_links, "distance_mean": _num(i.distance_mean), "symmetry": _num(i.symmetry),
+                          "rear_flare": _num(flare), "tail_fin": fin,
                           "roles": roles, "genes": genes, "path": path,
                           "files": {k: str(v) for k, v in files.items()}}))
         return 0
     print(f"{args.run}, best of generation {gen}: case {i.case}, {i.n_cells} cells, {i.n_cpg} CPGs, "
           f"{i.n_outside} outside cells, {i.n_links:.4g} CPG links, symmetry {i.symmetry:.3f}, "
+          f"rear flare {flare:.2f} (tail fin: {'yes' if fin else 'no'}), "
           f"distance {i.distance_mean:.4g} (mean over {args.seeds} eval seeds)")
     print(f"{len(ko.genes)} genes: " + ", ".join(f"{n} {r}" for r, n in roles.items()))
     keep = ("gene", "units", "role", "case", "d_cells", "d_cpg", "d_outside", "d_links", "distance_mean",

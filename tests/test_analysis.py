@@ -250,6 +250,14 @@ def test_analyze_json_and_files(tiny_run, tmp_path, capsys):
     assert [g["gene"] for g in res["genes"]] == list(range(len(res["genes"])))
     assert sum(res["roles"].values()) == len(res["genes"])
     assert res["path"]["generations"] == [0, 1, 2] and len(res["path"]["symmetry"]) == 3
+    # the tail-fin measure of the analysed best, from its recorded swim with the stored eval seed
+    from animat_cl.replay import load_individual, trajectory, valid_frames
+    from animat_cl.tailfin import FIN_RATIO, rear_flare_of_swim
+    from animat_cl import runfile
+    cfg = runfile.read_config(tiny_run)[0]
+    best = load_individual(tiny_run, cfg, 2)
+    flare = rear_flare_of_swim(best.body.positions, valid_frames(trajectory(best, cfg)).positions)
+    assert res["rear_flare"] == pytest.approx(flare, rel=1e-12) and res["tail_fin"] == (flare >= FIN_RATIO)
     # the analysed best's distance is replay's over the same seeds
     assert main(["replay", str(tiny_run), "--seeds", "4", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["mean"] == res["distance_mean"] == res["path"]["distance_mean"][-1]
