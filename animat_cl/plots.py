@@ -1,4 +1,4 @@
-"""The paper's figures (Figs. 5-11) and a swim animation, from run files alone.
+"""The paper's figures (Figs. 5-11) and a swim animation (plots_animation.py), from run files alone.
 
 ``plot_runs`` reads the run files (``runfile``), has ``replay`` re-develop
 the stored best individuals, rebuild their bodies with the stored eval seeds
@@ -17,7 +17,6 @@ from pathlib import Path
 
 import matplotlib
 import numpy as np
-from matplotlib import animation
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.figure import Figure
@@ -238,62 +237,6 @@ def plot_swimming(ind: Individual, frames: Frames, config, path: Path, n_snap: i
     return _save(fig, path)
 
 
-def _writer(path: Path):
-    return animation.FFMpegWriter(fps=10) if path.suffix == ".mp4" else animation.PillowWriter(fps=10)
-
-
-def write_animation(ind: Individual, swim: Frames, config, path: Path, frames: int) -> Path:
-    """The swim as ``frames`` frames (GIF via Pillow, or MP4 via ffmpeg): the whole path,
-    and when the body moves farther than its own size a close-up following its centre of mass."""
-    pos, t, com, T = swim.positions, swim.t, swim.com, len(swim.t)
-    idx = np.linspace(0, T - 1, frames).round().astype(int)
-    half = np.abs(pos[idx] - com[idx, None]).max() + 1.5
-    follow = np.ptp(com, axis=0).max() > half
-    fig, axes = _figure(1, 1 + follow, figsize=(8 if follow else 5.6, 4.2), dpi=80, squeeze=False)
-    axes = axes[0]
-    fig.subplots_adjust(left=0.1, right=0.97, bottom=0.12, top=0.86, wspace=0.25)
-    parts = []
-    for ax in axes:
-        ax.plot(com[:, 0], com[:, 1], color=C_PATH, lw=0.8, ls=":")
-        (trail,) = ax.plot([], [], color=C_PATH, lw=1.5)
-        parts.append((trail, *_draw_body(ax, ind.body, pos[0], radius=config.body.radius)))
-        ax.set_xlabel("x (body units)")
-        ax.tick_params(labelsize=8)
-    axes[0].set_ylabel("y (body units)")
-    _frame(axes[0], pos.reshape(-1, 2).min(axis=0), pos.reshape(-1, 2).max(axis=0), 2.0, aspect=1.0)
-    axes[0].set_title("whole path", fontsize=9)
-    axes[-1].set_title("following the centre of mass" if follow else "whole path", fontsize=9)
-    title = fig.suptitle("", fontsize=10)
-
-    def update(k):
-        i = idx[k]
-        for trail, lc, cells in parts:
-            lc.set_segments(_segments(pos[i], ind.body.springs))
-            cells.set_offsets(pos[i])
-            trail.set_data(com[: i + 1, 0], com[: i + 1, 1])
-        if follow:
-            _frame(axes[1], *_around(com[i], half), 0.0, aspect=1.0)
-        title.set_text(f"best of generation {ind.generation}: t = {t[i]:.1f} of {config.swim.t_sim:g}"
-                       f" time units  (frame {k + 1}/{frames})")
-        return [title, *[a for p in parts for a in p]]
-
-    animation.FuncAnimation(fig, update, frames=frames, blit=False).save(path, writer=_writer(path), dpi=80)
-    return path
-
-
-def _message_animation(path: Path, text: str, frames: int) -> Path:
-    fig = _figure(figsize=(6.4, 4.8), dpi=80)
-    fig.text(0.5, 0.5, text, ha="center", va="center", fontsize=16, color="0.3")
-    count = fig.text(0.98, 0.02, "", ha="right", fontsize=8, color="0.6")  # frames differ: none is merged
-
-    def update(k):
-        count.set_text(f"frame {k + 1}/{frames}")
-        return (count,)
-
-    animation.FuncAnimation(fig, update, frames=frames).save(path, writer=_writer(path))
-    return path
-
-
 def plot_cpg(ind: Individual, frames: Frames, path: Path) -> Path:
     """Fig. 10: (a) u_i(t), v_i(t) of every CPG; (b) every neuron's phase shift relative to u_1."""
     t, cpg = frames.t, frames.cpg
@@ -405,7 +348,9 @@ def plot_runs(paths: list, out_dir=None, generations: list[int] | None = None, d
     written = {"fitness": plot_fitness(infos, out / "fitness.png"),
                "morphology": plot_morphology(inds, cfg, out / "morphology.png"),
                "development": plot_development(best, cfg, out / "development.png")}
-    anim = out / ("swim.mp4" if animation.FFMpegWriter.isAvailable() else "swim.gif")
+    from .plots_animation import animation_name, message_animation, write_animation  # it imports our helpers
+
+    anim = out / animation_name()
     if swim is not None:
         written["swimming"] = plot_swimming(best, swim, cfg, out / "swimming.png")
         written["swim"] = write_animation(best, swim, cfg, anim, frames)
@@ -415,5 +360,5 @@ def plot_runs(paths: list, out_dir=None, generations: list[int] | None = None, d
         why = f"{NO_SWIMMER}\n(best of generation {last}: {best.case})"
         for name, title in (("swimming", "swimming"), ("cpg", "CPG outputs"), ("orientation", "CPG orientation")):
             written[name] = _message(out / f"{name}.png", title, why)
-        written["swim"] = _message_animation(anim, why, frames)
+        written["swim"] = message_animation(anim, why, frames)
     return written
