@@ -12,7 +12,7 @@ Reported separately: unconverged and well-conditioned (a real step-size
 error of the default) against unconverged and ill-conditioned.
 
     python bench/convergence.py RUN.h5 [RUN2.h5 ...] [--dts 0.08,0.04] [--integrator rk4]
-                                [--generations 0,50,99] [--tolerance 0.02] [--markdown]
+                                [--generations 0,50,99] [--tolerance 0.02] [--precision float32] [--markdown]
 
 Prints one JSON line per run and dt (and a markdown table with ``--markdown``).
 """
@@ -46,22 +46,26 @@ def bodies_of(path, generations):
     return config, done, out
 
 
-def study(path, dts, integrator, generations, tol):
+def study(path, dts, integrator, generations, tol, precision=None):
     config, done, bodies = bodies_of(path, generations)
+
+    def at(h):  # the run's config at step h, with the integrator and precision asked for
+        return config.replace(swim={"dt": h, "integrator": integrator or config.swim.integrator,
+                                    "precision": precision or config.swim.precision})
+
     labels = [lab for lab, _ in bodies]
     rows = []
     for dt in dts:
         dist = {}
         secs = {}
         for h in (dt, dt / 4):
-            cfg = config.replace(swim={"dt": h, "integrator": integrator or config.swim.integrator})
             t0 = time.perf_counter()
-            dist[h] = Evaluator(cfg).evaluate([b for _, b in bodies]).distance
+            dist[h] = Evaluator(at(h)).evaluate([b for _, b in bodies]).distance
             secs[h] = time.perf_counter() - t0
         a, b = dist[dt], dist[dt / 4]
         change = np.abs(a - b) / np.abs(b)
         bad = ~(change <= tol)  # NaN (diverged) counts as unconverged
-        finest = Evaluator(config.replace(swim={"dt": dt / 16, "integrator": integrator or config.swim.integrator}))
+        finest = Evaluator(at(dt / 16))
         c = finest.evaluate([body for _, body in bodies]).distance
         chaotic = ~(np.abs(b - c) / np.abs(c) <= tol)  # ill-conditioned
         par = np.array([lab.startswith("parent") for lab in labels])
@@ -69,7 +73,8 @@ def study(path, dts, integrator, generations, tol):
         final = np.array([lab == f"best{done - 1}" for lab in labels])
         rows.append({
             "bench": "convergence", "run": str(path), "generations_done": done,
-            "integrator": integrator or config.swim.integrator, "dt": dt, "tolerance": tol,
+            "integrator": integrator or config.swim.integrator, "precision": precision or config.swim.precision,
+            "dt": dt, "tolerance": tol,
             "parents": int(par.sum()), "parents_unconverged": int((bad & par).sum()),
             "parents_ill_conditioned": int((chaotic & par).sum()),
             "parents_unconverged_well_conditioned": int((bad & ~chaotic & par).sum()),
@@ -96,6 +101,7 @@ def main():
     ap.add_argument("--integrator", default=None, help="default: each run's own")
     ap.add_argument("--generations", default=None, help="default: every tenth and the last")
     ap.add_argument("--tolerance", type=float, default=0.02)
+    ap.add_argument("--precision", choices=("float64", "float32"), default=None, help="default: each run's own")
     ap.add_argument("--markdown", action="store_true")
     args = ap.parse_args()
     dts = [float(x) for x in args.dts.split(",")]
@@ -104,7 +110,7 @@ def main():
         done = runfile.read_info(path).generations_done
         gens = ([int(x) for x in args.generations.split(",")] if args.generations
                 else sorted(set(range(0, done, 10)) | {done - 1}))
-        for row in study(path, dts, args.integrator, gens, args.tolerance):
+        for row in study(path, dts, args.integrator, gens, args.tolerance, args.precision):
             print(json.dumps(row), flush=True)
             table.append(row)
     if args.markdown:
