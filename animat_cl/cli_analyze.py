@@ -65,9 +65,9 @@ def run(args) -> int:
     from . import analysis, runfile
     from .evaluator import Evaluator
     from .plots_analysis import knockout_rows, write_analysis
-    from .replay import load_individual, robust_seeds, trajectory, valid_frames
+    from .replay import load_individual, robust_seeds
     from .sweep.summary import format_table
-    from .tailfin import FIN_RATIO, rear_flare_of_swim
+    from .tailfin import FIN_RATIO, rear_flare_of
 
     config, run_seed, gen, out = _check(args)
     evaluator = Evaluator(config, device=args.device)
@@ -76,10 +76,7 @@ def run(args) -> int:
     gens = analysis.sample_generations(gen, args.path_generations)
     evo = analysis.evolutionary_path(args.run, gens, args.seeds, evaluator)
     files = write_analysis(ko, evo, out, f"{args.run}, best of generation {gen}")
-    best, flare = load_individual(args.run, config, gen), float("nan")  # the tail-fin measure, docs/analysis.md
-    if best.swims:
-        frames = valid_frames(trajectory(best, config, evaluator))
-        flare = rear_flare_of_swim(best.body.positions, frames.positions) if len(frames.t) >= 2 else flare
+    flare = rear_flare_of(load_individual(args.run, config, gen), config, evaluator)  # docs/analysis.md
     fin = bool(flare >= FIN_RATIO)
     i = ko.intact
     roles = {r: sum(e.role == r for e in ko.genes) for r in analysis.ROLES}

@@ -140,9 +140,13 @@ class Trajectory:
 
 
 class Evaluator:
-    """Builds kernels/swim.cl for one config and device; swims batches of bodies."""
+    """Builds kernels/swim.cl for one config and device; swims batches of bodies.
 
-    def __init__(self, config: Config | None = None, device=None, extra_options=()):
+    ``kernels``: the folder with swim.cl and its includes (default ``kernel_dir()``; bench/kernel_ab.py
+    builds an edited copy beside it).
+    """
+
+    def __init__(self, config: Config | None = None, device=None, extra_options=(), kernels=None):
         import pyopencl as cl
 
         self.config = config or Config()
@@ -155,7 +159,8 @@ class Evaluator:
         self.real = np.float64 if self.fp64 else np.float32
         self.queue = cl.CommandQueue(self.context)
         self.extra_options = list(extra_options)  # e.g. bench/generation.py's -DBENCH_NO_* cost split
-        src = (kernel_dir() / "swim.cl").read_text()
+        self.kernels = Path(kernels) if kernels is not None else kernel_dir()
+        src = (self.kernels / "swim.cl").read_text()
         self.program = cl.Program(self.context, src).build(options=self.build_options())
         self.kernel = self.program.swim
         self.is_cpu = bool(self.device.type & cl.device_type.CPU)
@@ -166,7 +171,7 @@ class Evaluator:
         """Compiler options: precision, layout indices and the model constants."""
         cfg = self.config
         b, c, w = cfg.body, cfg.cpg, cfg.swim
-        opts = [f"-I{kernel_dir()}"]
+        opts = [f"-I{self.kernels}"]
         if self.fp64:
             opts.append("-DUSE_FP64")
         if self.device.platform.name == POCL_PLATFORM:

@@ -218,6 +218,18 @@ def swim_seeds(genome, config: Config, seeds, evaluator, generation: int = -1) -
     return Robust(generation, seeds, dist, built[0][1] if built else "")
 
 
+def last_robust(path, n: int = ROBUST_SEEDS, evaluator=None) -> tuple[float, float, int]:
+    """(mean, sd, seeds) of the last generation's best: the robust figure the run stored at its end
+    (``runfile.write_robust``), else ``robust`` with ``n`` seeds now."""
+    info = runfile.read_info(path)
+    last = info.generations_done - 1
+    r = info.robust
+    if r is not None and r["generation"] == last:
+        return float(r["mean"]), float(r["sd"]), int(r["seeds"])
+    rb = robust(path, last, n, evaluator=evaluator)
+    return rb.mean, rb.sd, n
+
+
 def robust(path, generation: int, n: int, evaluator=None, device=None) -> Robust:
     """The stored best of ``generation`` in run file ``path``, swum with ``robust_seeds(...)``."""
     from .evaluator import Evaluator

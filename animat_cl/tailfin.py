@@ -27,6 +27,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .analysis import principal_axes
+from .replay import Individual, trajectory, valid_frames
 
 FIN_END = 0.2          # the terminal fraction of the length that holds a fin
 WAIST = (0.2, 0.5)     # the fractions of the length (from the same end) where the waist is looked for
@@ -124,3 +125,12 @@ def rear_flare_of_swim(positions: np.ndarray, frames: np.ndarray) -> float:
     if lead == 0 or not np.isfinite(lead):
         return float("nan")
     return f.minus if lead > 0 else f.plus
+
+
+def rear_flare_of(ind: Individual, config, evaluator=None) -> float:
+    """``rear_flare_of_swim`` of a stored best, from its swim re-simulated with its stored eval seed
+    (``replay.trajectory``); NaN when it does not swim or diverges before a second frame."""
+    if not ind.swims:
+        return float("nan")
+    frames = valid_frames(trajectory(ind, config, evaluator))
+    return rear_flare_of_swim(ind.body.positions, frames.positions) if len(frames.t) >= 2 else float("nan")

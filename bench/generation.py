@@ -97,12 +97,15 @@ def one_generation(path, config, evaluator, workers) -> dict:
             "genomes": genomes, "seeds": seeds}
 
 
-def bodies_of(genomes, seeds, config):
+def bodies_of(genomes, seeds, config, limit: int | None = None):
+    """The swimmable bodies of ``genomes`` in order, the first ``limit`` of them when given."""
     out = []
     for g, s in zip(genomes, seeds):
         body, case = build_body(develop(g, config), config, s)
         if body is not None:
             out.append(body)
+            if limit and len(out) >= limit:
+                break
     return out
 
 

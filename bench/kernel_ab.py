@@ -26,36 +26,17 @@ from pathlib import Path
 
 import numpy as np
 
-import animat_cl.evaluator as evaluator
-from animat_cl import Config, develop, es, runfile
-from animat_cl.fitness import SWIM_CASES, build_body
+from animat_cl import Config, Evaluator, es, runfile
+from generation import bodies_of  # bench/generation.py, beside this script
 
 REFERENCE = Path(__file__).resolve().parent.parent / "results" / "run-seed1.h5"
 
 
-def offspring_bodies(path, config, limit: int | None):
-    state = runfile.load_state(path)
-    off = es.ask(state, config)
-    bodies = []
-    for g, s in zip(off.genomes, off.seed):
-        body, case = build_body(develop(g, config), config, int(s))
-        if case in SWIM_CASES:
-            bodies.append(body)
-        if limit and len(bodies) >= limit:
-            break
-    return bodies
-
-
-def built(config, kernel_dir: Path, device):
-    """An Evaluator whose program is built from ``kernel_dir``/swim.cl (and its includes)."""
-    if not (kernel_dir / "swim.cl").is_file():
-        raise SystemExit(f"{kernel_dir}: no swim.cl")
-    saved = evaluator.kernel_dir
-    evaluator.kernel_dir = lambda: kernel_dir
-    try:
-        return evaluator.Evaluator(config, device=device)
-    finally:
-        evaluator.kernel_dir = saved
+def built(config, kernels: Path, device) -> Evaluator:
+    """An Evaluator whose program is built from ``kernels``/swim.cl (and its includes)."""
+    if not (kernels / "swim.cl").is_file():
+        raise SystemExit(f"{kernels}: no swim.cl")
+    return Evaluator(config, device=device, kernels=kernels)
 
 
 def main():
@@ -70,7 +51,8 @@ def main():
     args = ap.parse_args()
     stored, _ = runfile.read_config(args.run)
     config = stored if args.legacy else Config()
-    bodies = offspring_bodies(args.run, config, args.bodies)
+    off = es.ask(runfile.load_state(args.run), config)
+    bodies = bodies_of(off.genomes, off.seed, config, limit=args.bodies)
     evs = [built(config, d.resolve(), args.device) for d in (args.a, args.b)]
     for ev in evs:
         ev.evaluate(bodies[:1])

@@ -25,8 +25,8 @@ import numpy as np
 
 from animat_cl import Evaluator, runfile
 from animat_cl.analysis import shape
-from animat_cl.replay import load_individual, robust, trajectory, valid_frames
-from animat_cl.tailfin import FIN_RATIO, rear_flare_of_swim
+from animat_cl.replay import last_robust, load_individual
+from animat_cl.tailfin import FIN_RATIO, rear_flare_of
 
 PAPER = (53.9, 82.3, 53.5, 62.2)  # the paper's final best distances, runs 1-4 (1000 generations)
 ELONGATED = 3.0                   # length / width above this, and two or more cells across
@@ -48,19 +48,14 @@ def row(path, n_seeds: int, every: int) -> dict:
     config, done = info.config, info.generations_done
     last = done - 1
     ind = load_individual(path, config, last)
-    r = info.robust if info.robust and info.robust["generation"] == last else None
-    if r is None:
-        rb = robust(path, last, n_seeds, evaluator=Evaluator(config))
-        r = {"mean": rb.mean, "sd": rb.sd, "seeds": n_seeds}
+    evaluator = Evaluator(config)
+    mean, sd, seeds = last_robust(path, n_seeds, evaluator)
     g_el, s_el = first_elongated(path, config, done, every)
     s = shape(ind.body, config.body.rest_normal) if ind.body is not None else None
-    flare = float("nan")
-    if ind.body is not None and ind.swims:
-        fr = valid_frames(trajectory(ind, config))
-        flare = rear_flare_of_swim(ind.body.positions, fr.positions) if len(fr.t) >= 2 else flare
+    flare = rear_flare_of(ind, config, evaluator)
     return {"bench": "reproduction", "run": str(path), "seed": info.seed, "generations_done": done,
             "stored_best_distance": float(info.history["best_distance"][last]),
-            "robust_mean": r["mean"], "robust_sd": r["sd"], "robust_seeds": r["seeds"],
+            "robust_mean": mean, "robust_sd": sd, "robust_seeds": seeds,
             "first_elongated_generation": g_el,
             "first_elongated_aspect": round(s_el.aspect, 2) if s_el else None,
             "cells": ind.body.n_cells if ind.body is not None else None,

@@ -24,20 +24,12 @@ from pathlib import Path
 
 from animat_cl import runfile
 from animat_cl.errors import UserError
-from animat_cl.replay import ROBUST_SEEDS, robust
+from animat_cl.replay import last_robust
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent.parent
 RUNS = sorted((HERE / "paper").glob("seed*.h5"))
 PAPER_GENERATIONS = (90, 200, 500, 999)  # morphology.png (Fig. 6): the paper's stages and the end
-
-
-def robust_mean(path: Path) -> float:
-    info = runfile.read_info(path)
-    last = info.generations_done - 1
-    if info.robust and info.robust["generation"] == last:
-        return float(info.robust["mean"])
-    return float(robust(path, last, ROBUST_SEEDS).mean)
 
 
 def run(cmd: list[str]) -> None:
@@ -62,7 +54,7 @@ def main() -> int:
         print("unfinished: " + ", ".join(short) + f"; resume with `animat-cl sweep {HERE / 'paper.toml'}`",
               file=sys.stderr)
         return 2
-    means = {p: robust_mean(p) for p in runs}
+    means = {p: last_robust(p)[0] for p in runs}
     best = max(runs, key=lambda p: means[p])
     for p in runs:
         print(f"{p.name}: {infos[p].generations_done} generations, 30-seed mean {means[p]:.2f}"
