@@ -52,6 +52,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -410,3 +411,17 @@ def test_bad_command_line_values_exit_2(tmp_path, capsys):
         main(["evolve", "--generations", "many"])
     assert e.value.code == 2
     capsys.readouterr()
+
+
+@needs_device
+def test_last_robust_reads_the_stored_figure_and_computes_it_for_a_run_without_one(cli_run):
+    from animat_cl.replay import last_robust, robust
+
+    run, _ = cli_run
+    stored = runfile.read_info(run).robust  # written at the run's end, generation 2
+    assert last_robust(run) == (stored["mean"], stored["sd"], stored["seeds"])
+    old = Path(__file__).resolve().parent.parent / "results" / "run-seed1.h5"  # made before runs stored one
+    info = runfile.read_info(old)
+    assert info.robust is None
+    rb = robust(old, info.generations_done - 1, 5)
+    assert last_robust(old, 5) == (rb.mean, rb.sd, 5)
