@@ -8,7 +8,7 @@ coupling (kernels/swim.cl built with one term switched off, -DBENCH_NO_*;
 the term's cost is the difference).  The same swim figures are given for
 bench/swim.py's synthetic population, side by side.
 
-    python bench/generation.py [RUN.h5] [--legacy] [--repeat 2] [--workers N] [--no-split]
+    python bench/generation.py [RUN.h5] [--legacy] [--precision float32] [--repeat 2] [--workers N] [--no-split]
 
 ``--legacy`` runs with the run file's own config (for the reference run:
 the model before the issue "Physical bodies"), so an older commit, which
@@ -17,8 +17,9 @@ knows only that model, can be timed on the same work:
     git worktree add /tmp/old <commit>
     PYTHONPATH=/tmp/old python bench/generation.py --legacy   # from this checkout
 
-The script only uses functions an older animat_cl also has.  Prints one
-JSON line per population.
+The script only uses functions an older animat_cl also has.  ``--precision``
+swims in that precision instead of the config's (with ``--legacy``: the run
+file's model in single precision).  Prints one JSON line per population.
 """
 
 from __future__ import annotations
@@ -138,6 +139,8 @@ def main():
                     help="development processes, as `animat-cl evolve` uses (default: one per core; "
                          "an animat_cl without the pool develops on one core)")
     ap.add_argument("--device", default=None)
+    ap.add_argument("--precision", choices=("float64", "float32"), default=None,
+                    help="swim precision (default: the config's)")
     ap.add_argument("--no-split", action="store_true", help="skip the springs/drag/coupling split")
     ap.add_argument("--synthetic", type=int, default=300, help="synthetic bodies (0: skip)")
     args = ap.parse_args()
@@ -145,6 +148,8 @@ def main():
     stored, _ = runfile.read_config(args.run)
     base = stored if args.legacy else Config()
     config = base.replace(es={"mu": stored.es.mu, "lam": stored.es.lam, "elitists": stored.es.elitists})
+    if args.precision:
+        config = config.replace(swim={"precision": args.precision})
     evaluator = Evaluator(config, device=args.device)
     runs = [one_generation(args.run, config, evaluator, args.workers) for _ in range(args.repeat)]
     best = min(runs, key=lambda r: r["total"])
@@ -153,7 +158,7 @@ def main():
                "device": evaluator.device_name}
     phases = {k: round(best[k], 3) for k in ("ask", "develop", "build", "swim", "tell", "total")}
     out = {"bench": "generation", "population": "evolved", "run": str(args.run), "commit": commit(),
-           "legacy": args.legacy, "individuals": best["individuals"], "swum": best["swum"],
+           "legacy": args.legacy, "precision": config.swim.precision, "individuals": best["individuals"], "swum": best["swum"],
            "seconds": phases, "totals_all_repeats": [round(r["total"], 3) for r in runs],
            "develop_build_over_swim": round((best["develop"] + best["build"]) / best["swim"], 3),
            **swim_figures(bodies, config, args.device, not args.no_split, args.repeat), "machine": machine}
