@@ -49,6 +49,7 @@ LEGACY = {
     "dev.maternal_x": "linear",        # the paper's cues (issue 14: these three are also the defaults)
     "dev.division": "absolute",
     "dev.founders": 1,
+    "swim.precision": "float64",       # the default before float32 (issue 11); every run file stores it anyway
 }
 
 
@@ -155,7 +156,8 @@ class SwimConfig(_Section):
                          choices=INTEGRATORS)
     drag_t: float = _f(0.001, "tangential drag coefficient lambda_T of Eq. (11)", lo=0.0)
     drag_n: float = _f(2.5, "normal drag coefficient lambda_N of Eq. (12)", lo=0.0)
-    precision: str = _f("float64", "floating-point type of the OpenCL kernel", choices=PRECISIONS)
+    precision: str = _f("float32", "floating-point type of the OpenCL kernel; float64 for the runs made before "
+                        "issue 11's float32 default (docs/model.md, 'Swim precision')", choices=PRECISIONS)
 
     @property
     def n_steps(self) -> int:

@@ -58,7 +58,10 @@ def population(path, generations, n_offspring):
 def verdicts(config, bodies, precision):
     """Distances at dt and dt/refine in ``precision``, and the guard's flag (True: unconverged or diverged)."""
     f = config.fitness
-    at = lambda h: config.replace(swim={"dt": h, "precision": precision})  # noqa: E731
+
+    def at(h):
+        return config.replace(swim={"dt": h, "precision": precision})
+
     t0 = time.perf_counter()
     coarse = Evaluator(at(config.swim.dt)).evaluate(bodies).distance
     fine = Evaluator(at(config.swim.dt / f.guard_refine)).evaluate(bodies).distance

@@ -13,10 +13,13 @@ precisions, and reports:
   *own* is the precision the run evolved in.  Selection on noise makes it
   positive in any run; a float32 run that exploits float32 shows a larger
   bias than a float64 run does in the other direction;
-- the population's median cells per generation block, to compare with a
-  float64 run of the same settings.
+- per block of ``--block`` generations, to compare with a float64 run of
+  the same settings: the mean number of offspring per generation the guard
+  excluded (case "unconverged": how much of the population sits where the
+  step does not converge), the median cells of the bests and of the
+  swimmers.
 
-    python bench/precision_evolution.py RUN.h5 [RUN2.h5 ...] [--every 5] [--upto 100] [--tolerance 0.02]
+    python bench/precision_evolution.py RUN.h5 [RUN2.h5 ...] [--every 5] [--upto 100] [--block 10] [--tolerance 0.02]
 
 Prints one JSON line per run.
 """
@@ -32,7 +35,7 @@ import h5py
 import numpy as np
 
 from animat_cl import Evaluator, develop, runfile
-from animat_cl.fitness import SWIM_CASES, build_body
+from animat_cl.fitness import CASES, SWIM_CASES, UNCONVERGED, build_body
 
 OTHER = {"float64": "float32", "float32": "float64"}
 
@@ -64,7 +67,7 @@ def compare(config, items, tol):
                        "d_other": float(d_other[i])} for i in worst]}
 
 
-def study(path, every, upto, tol) -> dict:
+def study(path, every, upto, tol, block=10) -> dict:
     config, _ = runfile.read_config(path)
     done = runfile.read_info(path).generations_done
     last = min(done, upto) - 1
@@ -74,13 +77,20 @@ def study(path, every, upto, tol) -> dict:
     parents = [(f"parent{i}", g, s) for i, (g, s) in enumerate(zip(state.parents.genomes, state.parents.seed))]
     with h5py.File(path, "r") as f:
         cells = f["generations/n_cells"][: last + 1]
+        case = f["generations/case"][: last + 1]
+        best_cells = f["best/n_cells"][: last + 1]
         best_dist = f["generations/best_distance"][: last + 1]
-    blocks = {f"{a}-{min(a + 24, last)}": float(np.median(cells[a: a + 25])) for a in range(0, last + 1, 25)}
+    swum = np.isin(case, [CASES.index(c) for c in SWIM_CASES])
+    blocks = {f"{a}-{min(a + block, last + 1) - 1}": {
+        "unconverged_per_generation": round(float((case[a: a + block] == CASES.index(UNCONVERGED)).sum(1).mean()), 1),
+        "best_cells_median": float(np.median(best_cells[a: a + block])),
+        "swimmer_cells_median": float(np.median(cells[a: a + block][swum[a: a + block]]))}
+        for a in range(0, last + 1, block)}
     return {"bench": "precision_evolution", "run": str(path), "precision": config.swim.precision,
             "generations_done": done, "generations_compared": len(gens), "tolerance": tol,
             "bests": compare(config, bests, tol),
             "parents_at_checkpoint": compare(config, parents, tol) if done <= upto else None,
-            "population_median_cells": blocks,
+            "blocks": blocks,
             "best_distance_at": {str(g): float(best_dist[g]) for g in (0, 25, 50, 75, 99) if g <= last},
             "machine": {"host": platform.node(), "cores": os.cpu_count(), "python": platform.python_version()}}
 
@@ -91,10 +101,11 @@ def main():
     ap.add_argument("--every", type=int, default=5)
     ap.add_argument("--upto", type=int, default=100, help="compare the first N generations (a float64 run "
                     "longer than the float32 one is cut to the same span; its checkpoint is then skipped)")
+    ap.add_argument("--block", type=int, default=10, help="generations per block of the population figures")
     ap.add_argument("--tolerance", type=float, default=0.02)
     args = ap.parse_args()
     for p in args.runs:
-        print(json.dumps(study(p, args.every, args.upto, args.tolerance)), flush=True)
+        print(json.dumps(study(p, args.every, args.upto, args.tolerance, args.block)), flush=True)
 
 
 if __name__ == "__main__":

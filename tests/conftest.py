@@ -69,7 +69,7 @@ def make_evaluator(device):
 
     def make(config=None) -> Evaluator:
         if config is None:
-            config = Config()
+            config = config_with()  # float64: the kernel tests hold it to the numpy reference
         elif isinstance(config, dict):
             config = config_with(**config)
         key = (config, label)  # Config is a frozen (hashable) dataclass

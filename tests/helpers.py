@@ -9,11 +9,22 @@ from animat_cl import DIE, DIV, NEURON, OTHER, RU, TF, Body, Genome
 
 
 def config_with(base=None, **sections):
-    """``Config`` with some fields changed: ``config_with(swim={"dt": 0.02})``."""
+    """``Config`` with some fields changed: ``config_with(swim={"dt": 0.02})``.
+
+    The base is today's defaults in float64 (``F64``), not the float32 default:
+    the kernel tests hold the kernel to the float64 numpy reference at
+    round-off; float32 has its own tests and tolerances (test_float32.py,
+    the ``precision`` cases of test_kernel_vs_reference.py).
+    """
+    base = base or F64()
+    return base.replace(**sections) if sections else base
+
+
+def F64():
+    """Today's default config with the swim in float64 (the precision the kernel tests check to round-off)."""
     from animat_cl import Config
 
-    base = base or Config()
-    return base.replace(**sections) if sections else base
+    return Config().replace(swim={"precision": "float64"})
 
 
 def hanging_body() -> Body:

@@ -29,7 +29,7 @@ def test_default_is_paper_value(section, key, value):
 def test_default_choices():
     cfg = Config()
     assert cfg.swim.integrator in INTEGRATORS
-    assert cfg.swim.precision == "float64"
+    assert cfg.swim.precision == "float32"  # docs/model.md, "Swim precision"
     assert cfg.body.rest_mode == "stress-free"
     assert cfg.swim.n_steps == round(cfg.swim.t_sim / cfg.swim.dt)
 

@@ -83,7 +83,7 @@ def test_float32_and_float64_runs_differ(runs, tmp_path):
     (tmp_path / "tiny.toml").write_text(TINY_TOML)
     out = tmp_path / "f64.h5"
     assert main(["evolve", "--config", str(tmp_path / "tiny.toml"), "--seed", "7", "--generations", "1",
-                 "--quiet", "--workers", "1", "--out", str(out)]) == 0
+                 "--precision", "float64", "--quiet", "--workers", "1", "--out", str(out)]) == 0
     assert runfile.read_config(out)[0].swim.precision == "float64"
     d32 = runfile.read_info(whole).history["best_distance"][0]
     d64 = runfile.read_info(out).history["best_distance"][0]

@@ -15,13 +15,12 @@ import math
 import numpy as np
 import pytest
 
-from animat_cl import Config
 from animat_cl.development import Embryo
 from animat_cl.morphology import build
 
 from helpers import body_size, config_with
 
-CFG = Config()
+CFG = config_with()  # float64, the reference's precision
 SQ3 = math.sqrt(3.0)
 
 
