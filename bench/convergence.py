@@ -38,12 +38,17 @@ def bodies_of(path, generations):
     items = [(f"best{g}", *runfile.read_best(path, g)[:2]) for g in generations if 0 <= g < done]
     parents = runfile.load_state(path).parents
     items += [(f"parent{i}", gen, int(s)) for i, (gen, s) in enumerate(zip(parents.genomes, parents.seed))]
+    return config, done, swimmable(config, items)
+
+
+def swimmable(config, items):
+    """[(label, body)] of the swimmable ones among ``items`` (label, genome, eval seed), in order."""
     out = []
     for label, genome, seed in items:
-        body, case = build_body(develop(genome, config), config, seed)
+        body, case = build_body(develop(genome, config), config, int(seed))
         if case in SWIM_CASES:
             out.append((label, body))
-    return config, done, out
+    return out
 
 
 def study(path, dts, integrator, generations, tol, precision=None):

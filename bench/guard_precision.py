@@ -31,28 +31,19 @@ import time
 
 import numpy as np
 
-from animat_cl import Evaluator, develop, es, runfile
-from animat_cl.fitness import SWIM_CASES, build_body
+from convergence import bodies_of, swimmable  # bench/convergence.py, beside this script
+
+from animat_cl import Evaluator, es, runfile
 from animat_cl.guard import ORDER, coarse_error
 
 
 def population(path, generations, n_offspring):
-    """(config, labels, bodies): offspring of the checkpoint, its parents and the stored bests asked for."""
-    config, _ = runfile.read_config(path)
-    done = runfile.read_info(path).generations_done
-    state = runfile.load_state(path)
-    items = [(f"best{g}", *runfile.read_best(path, g)[:2]) for g in generations if 0 <= g < done]
-    items += [(f"parent{i}", g, int(s)) for i, (g, s) in enumerate(zip(state.parents.genomes, state.parents.seed))]
-    off = es.ask(state, config)
-    items += [(f"offspring{i}", g, int(s)) for i, (g, s) in
-              enumerate(zip(off.genomes[:n_offspring], off.seed[:n_offspring]))]
-    labels, bodies = [], []
-    for label, genome, seed in items:
-        body, case = build_body(develop(genome, config), config, seed)
-        if case in SWIM_CASES:
-            labels.append(label)
-            bodies.append(body)
-    return config, labels, bodies
+    """(config, labels, bodies): the stored bests asked for, the checkpoint's parents and its offspring."""
+    config, _, labelled = bodies_of(path, generations)
+    off = es.ask(runfile.load_state(path), config)
+    labelled += swimmable(config, [(f"offspring{i}", g, s) for i, (g, s) in
+                                   enumerate(zip(off.genomes[:n_offspring], off.seed[:n_offspring]))])
+    return config, [lab for lab, _ in labelled], [b for _, b in labelled]
 
 
 def verdicts(config, bodies, precision):

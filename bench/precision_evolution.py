@@ -34,26 +34,18 @@ import platform
 import h5py
 import numpy as np
 
-from animat_cl import Evaluator, develop, runfile
-from animat_cl.fitness import CASES, SWIM_CASES, UNCONVERGED, build_body
+from convergence import swimmable  # bench/convergence.py, beside this script
+
+from animat_cl import Evaluator, runfile
+from animat_cl.fitness import CASES, SWIM_CASES, UNCONVERGED
 
 OTHER = {"float64": "float32", "float32": "float64"}
 
 
-def bodies(config, items):
-    """(labels, bodies) of the swimmable ones among (label, genome, seed)."""
-    labels, out = [], []
-    for label, genome, seed in items:
-        body, case = build_body(develop(genome, config), config, int(seed))
-        if case in SWIM_CASES:
-            labels.append(label)
-            out.append(body)
-    return labels, out
-
-
 def compare(config, items, tol):
     own = config.swim.precision
-    labels, bs = bodies(config, items)
+    labelled = swimmable(config, items)
+    labels, bs = [lab for lab, _ in labelled], [b for _, b in labelled]
     d_own = Evaluator(config).evaluate(bs).distance
     d_other = Evaluator(config.replace(swim={"precision": OTHER[own]})).evaluate(bs).distance
     with np.errstate(divide="ignore", invalid="ignore"):
