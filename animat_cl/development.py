@@ -5,7 +5,9 @@ One developmental step, for all cells at once: 1. sense concentrations;
 removed, the survivors produce TFs (Eq. 8), divide and become CPGs; 4. the
 external fields get the deposit, diffuse, decay and are clipped to [0, 1],
 internal stores decay and are clipped; 5. mechanical relaxation.
-Development is deterministic: it draws no random number.
+Development is deterministic: it draws no random number.  This module is
+the readable reference, one embryo at a time; ``development_batch.develop_many``
+grows many at once, bit for bit the same, and is what ``assess`` uses.
 
 Symmetry options (docs/analysis.md): ``dev.maternal_x = "mirrored"`` makes
 the x cue |x - c| / c about the midline c = (W - 1) / 2 of the area,

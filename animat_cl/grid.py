@@ -61,6 +61,37 @@ def deposit(fields: np.ndarray, points: np.ndarray, amounts: np.ndarray) -> None
         fields[:, points // H, points % H] += sums.T
 
 
+def sample_many(fields: np.ndarray, gid: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(p, m) ``sample`` of many embryos' fields (G, m, W, H): point k reads fields[gid[k]]."""
+    W, H = fields.shape[2:]
+    i0, j0, w = bilinear(points, W, H)
+    f = fields
+    return (f[gid, :, i0, j0] * w[:, 0, None] + f[gid, :, i0 + 1, j0] * w[:, 1, None]
+            + f[gid, :, i0, j0 + 1] * w[:, 2, None] + f[gid, :, i0 + 1, j0 + 1] * w[:, 3, None])
+
+
+def deposit_many(fields: np.ndarray, gid: np.ndarray, points: np.ndarray, amounts: np.ndarray) -> None:
+    """``deposit`` onto many embryos' fields (G, m, W, H): point k's amounts (p, m) land on fields[gid[k]].
+
+    Bit for bit one ``deposit`` per embryo: a point's sum over the corner
+    entries adds the same terms in the same (corner-major) order, since no
+    grid point of one embryo is one of another's.
+    """
+    G, m, W, H = fields.shape
+    if not len(points) or not m:
+        return
+    i0, j0, w = bilinear(points, W, H)
+    base = gid * (W * H) + i0 * H + j0
+    idx = np.concatenate([base, base + H, base + 1, base + H + 1])
+    wt = w.T.reshape(-1)
+    vals = (np.tile(amounts, (4, 1)) * wt[:, None]).ravel()
+    touched, slot = np.unique(idx, return_inverse=True)
+    compact = (slot.reshape(-1)[:, None] * m + np.arange(m)[None, :]).ravel()
+    sums = np.bincount(compact, weights=vals, minlength=len(touched) * m).reshape(len(touched), m)
+    view = fields.reshape(G, m, W * H)  # fields is contiguous (develop_many makes it), so a view
+    view[touched // (W * H), :, touched % (W * H)] += sums
+
+
 def diffuse(fields: np.ndarray, rates: np.ndarray) -> np.ndarray:
     """One explicit five-point step, c += (D/4)(sum of 4 neighbours - 4c), zero-flux borders.
 
