@@ -32,13 +32,19 @@ from .errors import RunFileError, UserError
 from .es import ESState, Population
 from .fitness import CASES
 from .genome import Genome
+from .runfile_groups import (
+    FILTERS,
+    GENOME_ABOUT,
+    POP_ABOUT,
+    read_population,
+    write_population,
+)
 
 FORMAT = "animat-cl run"
 FORMAT_VERSION = 1
 # stored as a signed 64-bit HDF5 attribute; numpy's PCG64 takes any seed >= 0
 MAX_SEED = 2**63 - 1
 # every dataset: a checksum (corruption is an error) and compression (shuffle helps gzip on floats)
-FILTERS = {"fletcher32": True, "compression": "gzip", "compression_opts": 4, "shuffle": True}
 
 # Per generation, one row each: (name, dtype, unit/meaning)
 GEN_SCALARS = (
@@ -76,58 +82,6 @@ class RunInfo:
     generations_done: int
     history: dict  # name -> (G,) array of the GEN_SCALARS
     robust: dict | None = None  # ROBUST_ATTRS of the final best (None until a run reaches its end)
-
-
-# ------------------------------------------------------------------ genomes
-
-GENOME_ABOUT = {
-    "offsets": "genome i is rows offsets[i]:offsets[i+1] of kinds and values",
-    "kinds": "unit kind codes: RU=0, TF=1, DIV=2, DIE=3, NEURON=4, OTHER=5",
-    "values": "unit values (n, 6) in [0, 1], unused columns zero",
-}
-
-
-def _write_genomes(g: h5py.Group, genomes: list) -> None:
-    lens = np.array([len(x) for x in genomes], np.int64)
-    g.create_dataset("offsets", data=np.r_[0, np.cumsum(lens)].astype(np.int64), **FILTERS)
-    g.create_dataset("kinds", data=np.concatenate([x.kinds for x in genomes]) if genomes else np.zeros(0, np.int8),
-                     **FILTERS)
-    g.create_dataset("values", data=np.concatenate([x.values for x in genomes]) if genomes else np.zeros((0, 6)),
-                     **FILTERS)
-    g.attrs["about"] = "genomes i: kinds[offsets[i]:offsets[i+1]] (int8 kind codes), values[...] (n, 6) in [0, 1]"
-    for name, about in GENOME_ABOUT.items():
-        g[name].attrs["about"] = about
-
-
-def _read_genomes(g: h5py.Group) -> list:
-    off, kinds, values = g["offsets"][()], g["kinds"][()], g["values"][()]
-    return [Genome(kinds[a:b], values[a:b]) for a, b in zip(off[:-1], off[1:])]
-
-
-POP_ABOUT = {
-    "sigma": "self-adapted mutation step size",
-    "seed": "64-bit eval seed (body building and swim)",
-    "fitness": "fitness (minimised)",
-    "distance": "swim distance, body units (NaN: not swum or diverged)",
-    "case": "fitness case code, index into the root attribute 'cases'",
-    "n_cells": "cells after development",
-}
-
-
-def _write_population(g: h5py.Group, pop: Population) -> None:
-    g.attrs["about"] = "individuals, best first; genomes/ holds their genomes"
-    _write_genomes(g.create_group("genomes"), pop.genomes)
-    data = {"sigma": pop.sigma, "seed": pop.seed.astype(np.uint64), "fitness": pop.fitness,
-            "distance": pop.distance, "case": np.array([CASES.index(c) for c in pop.case], np.uint8),
-            "n_cells": pop.n_cells.astype(np.int64)}
-    for name, values in data.items():
-        g.create_dataset(name, data=values, **FILTERS).attrs["about"] = POP_ABOUT[name]
-
-
-def _read_population(g: h5py.Group) -> Population:
-    return Population(_read_genomes(g["genomes"]), g["sigma"][()], g["seed"][()].astype(np.uint64),
-                      g["fitness"][()], g["distance"][()], np.array([CASES[i] for i in g["case"][()]], object),
-                      g["n_cells"][()])
 
 
 # ------------------------------------------------------------ file handling
@@ -309,7 +263,7 @@ def append_generation(path, offspring: Population, state: ESState, row: dict) ->
         cp.attrs["about"] = "the ES state after the last generation: resume starts from here"
         cp.attrs["generation"] = state.generation
         cp.attrs["rng_state"] = json.dumps(state.rng.bit_generator.state)
-        _write_population(cp.create_group("parents"), state.parents)
+        write_population(cp.create_group("parents"), state.parents)
         f.attrs["generations_done"] = state.generation
 
     _atomic(path, fill, copy_from=True)
@@ -400,7 +354,7 @@ def load_state(path) -> ESState:
             cp = f["checkpoint"]
             rng = np.random.Generator(np.random.PCG64())
             rng.bit_generator.state = json.loads(cp.attrs["rng_state"])
-            return ESState(int(cp.attrs["generation"]), _read_population(cp["parents"]), rng)
+            return ESState(int(cp.attrs["generation"]), read_population(cp["parents"]), rng)
         except READ_ERRORS as e:
             raise RunFileError(f"run file {path}: checkpoint unreadable ({_one_line(e)})") from None
 
