@@ -22,7 +22,6 @@ import functools
 from dataclasses import dataclass, field
 
 import numpy as np
-
 from scipy.spatial import cKDTree
 
 from .config import Config
@@ -112,18 +111,32 @@ def _all_pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
     return i, j
 
 
+def pair_forces(dx: np.ndarray, dy: np.ndarray, config: Config) -> tuple[np.ndarray, np.ndarray]:
+    """(p,) x and y force on cell i of each pair (i, j) whose separation x_j - x_i is (dx, dy), grid units.
+
+    Repulsion k_r (2 r - d) inside contact, attraction k_a q exp(-q),
+    q = (d - 2 r) / scale, beyond it, zero from the cutoff on and for
+    coincident cells; along the centre line, towards j when attracting.
+    """
+    d_ = config.dev
+    contact, cutoff = 2.0 * d_.cell_radius, d_.interaction_cutoff
+    dist = np.sqrt(dx * dx + dy * dy)
+    near = (dist < cutoff) & (dist > 0)
+    safe = np.where(near, dist, 1.0)
+    q = (safe - contact) / d_.attraction_scale
+    mag = np.where(safe < contact, -d_.repulsion * (contact - safe), d_.attraction * q * np.exp(-q))
+    mag = np.where(near, mag / safe, 0.0)
+    return dx * mag, dy * mag
+
+
 def relax(pos: np.ndarray, config: Config) -> np.ndarray:
     """Overdamped relaxation, ``dev.relax_substeps`` steps of x += rate * F.
 
-    Pair forces along the centre line for pairs closer than the cutoff:
-    repulsion k_r (2 r - d) inside contact, attraction k_a q exp(-q),
-    q = (d - 2 r) / scale, beyond it.  Coincident cells feel no force.
-    Above ``ALL_PAIRS_BELOW`` cells the candidate pairs come from a KD-tree
+    Pair forces: ``pair_forces``.  Above ``ALL_PAIRS_BELOW`` cells the candidate pairs come from a KD-tree
     with a skin (a Verlet list), rebuilt once a cell has moved half the skin,
     so every pair closer than the cutoff is always among the candidates.
     """
     d_ = config.dev
-    contact, cutoff = 2.0 * d_.cell_radius, d_.interaction_cutoff
     n = len(pos)
     if n < 2:
         return pos
@@ -136,16 +149,10 @@ def relax(pos: np.ndarray, config: Config) -> np.ndarray:
                 built = True
         elif built is None or np.max(np.hypot(x - built[0], y - built[1])) > VERLET_SKIN / 2:
             built = (x.copy(), y.copy())
-            pairs = cKDTree(np.column_stack([x, y])).query_pairs(cutoff + VERLET_SKIN, output_type="ndarray")
+            pairs = cKDTree(np.column_stack([x, y])).query_pairs(d_.interaction_cutoff + VERLET_SKIN,
+                                                                   output_type="ndarray")
             i, j = pairs[:, 0], pairs[:, 1]
-        dx, dy = x[j] - x[i], y[j] - y[i]
-        dist = np.sqrt(dx * dx + dy * dy)
-        near = (dist < cutoff) & (dist > 0)
-        safe = np.where(near, dist, 1.0)
-        q = (safe - contact) / d_.attraction_scale
-        mag = np.where(safe < contact, -d_.repulsion * (contact - safe), d_.attraction * q * np.exp(-q))
-        mag = np.where(near, mag / safe, 0.0)  # force on i, towards j when attracting
-        fx, fy = dx * mag, dy * mag
+        fx, fy = pair_forces(x[j] - x[i], y[j] - y[i], config)
         # minimum(maximum(...)) is np.clip's result, at a fraction of its call overhead
         x = np.minimum(np.maximum(x + d_.relax_rate * (np.bincount(i, fx, n) - np.bincount(j, fx, n)), 0), d_.width - 1)
         y = np.minimum(np.maximum(y + d_.relax_rate * (np.bincount(i, fy, n) - np.bincount(j, fy, n)), 0),

@@ -41,6 +41,7 @@ from .development import (
     founders,
     maternal_x,
     midline,
+    pair_forces,
 )
 from .genome import Genome
 from .grid import deposit_many, diffuse, sample_many
@@ -85,36 +86,25 @@ class PaddedGRN:
     def of(cls, genomes: list[Genome], config: Config) -> PaddedGRN:
         grns = [GRN.from_genome(g, config) for g in genomes]
         G = len(grns)
-        m = max(r.n_species for r in grns)
-        R = max(len(r.theta) for r in grns)
         NG = max(r.n_genes for r in grns)
-        T = m - 2
 
-        def pad(arrays, width, fill, dtype, tail=()):
-            out = np.full((G, width) + tail, fill, dtype)
+        def pad(name, fill, dtype=float, at_least=0):
+            """GRN field ``name`` of every genome, (G, longest, ...), padded with ``fill``."""
+            arrays = [getattr(r, name) for r in grns]
+            out = np.full((G, max([at_least] + [len(a) for a in arrays])) + arrays[0].shape[1:], fill, dtype)
             for g, a in enumerate(arrays):
                 out[g, :len(a)] = a
             return out
 
-        gate = np.zeros((G, m, R), bool)
+        gate = np.zeros((G, max(r.n_species for r in grns), max(len(r.theta) for r in grns)), bool)
         for g, r in enumerate(grns):
             gate[g, :r.gate.shape[0], :r.gate.shape[1]] = r.gate
-        return cls(
-            grns=grns, gate=gate, theta=pad([r.theta for r in grns], R, 0.0, float),
-            single_ru=np.array([len(r.theta) == 1 for r in grns]), n_genes=NG,
-            tf_gene=pad([r.tf_gene for r in grns], T, NG, np.int64),
-            tf_decay=pad([r.tf_decay for r in grns], T, 0.0, float),
-            tf_diffusion=pad([r.tf_diffusion for r in grns], T, 0.0, float),
-            tf_f=pad([r.tf_f for r in grns], T, 0.0, float),
-            tf_beta=pad([r.tf_beta for r in grns], T, 0.0, float),
-            tf_pext=pad([r.tf_pext for r in grns], T, 0.0, float),
-            die_gene=pad([r.die_gene for r in grns], max(1, max(len(r.die_gene) for r in grns)), NG, np.int64),
-            div_gene=pad([r.div_gene for r in grns], max(1, max(len(r.div_gene) for r in grns)), NG, np.int64),
-            div_angle=pad([r.div_angle for r in grns], max(1, max(len(r.div_angle) for r in grns)), 0.0, float),
-            neuron_gene=pad([r.neuron_gene for r in grns], max(1, max(len(r.neuron_gene) for r in grns)), NG,
-                            np.int64),
-            neuron_values=pad([r.neuron_values for r in grns], max(1, max(len(r.neuron_gene) for r in grns)),
-                              np.nan, float, (4,)))
+        tf = {name: pad(name, 0.0) for name in ("tf_decay", "tf_diffusion", "tf_f", "tf_beta", "tf_pext")}
+        # unit lists at least one wide (argmax needs an axis); padding points at the inactive gene NG
+        units = {name: pad(name, NG, np.int64, at_least=1) for name in ("die_gene", "div_gene", "neuron_gene")}
+        return cls(grns=grns, gate=gate, theta=pad("theta", 0.0), single_ru=np.array([len(r.theta) == 1 for r in grns]),
+                   n_genes=NG, tf_gene=pad("tf_gene", NG, np.int64), **tf, **units,
+                   div_angle=pad("div_angle", 0.0, at_least=1), neuron_values=pad("neuron_values", np.nan, at_least=1))
 
     @property
     def n_tf(self) -> int:
@@ -266,7 +256,6 @@ def relax_many(pos: np.ndarray, gid: np.ndarray, n_genomes: int, config: Config)
     its cells has moved half the skin), in ``relax``'s order.
     """
     d_ = config.dev
-    contact, cutoff = 2.0 * d_.cell_radius, d_.interaction_cutoff
     counts = np.bincount(gid, minlength=n_genomes)
     bounds = np.r_[0, np.cumsum(counts)]
     x, y = pos[:, 0].copy(), pos[:, 1].copy()
@@ -285,20 +274,14 @@ def relax_many(pos: np.ndarray, gid: np.ndarray, n_genomes: int, config: Config)
             if g in built and not np.max(np.hypot(x[lo:hi] - built[g][0], y[lo:hi] - built[g][1])) > VERLET_SKIN / 2:
                 continue
             built[g] = (x[lo:hi].copy(), y[lo:hi].copy())
-            p = cKDTree(np.column_stack([x[lo:hi], y[lo:hi]])).query_pairs(cutoff + VERLET_SKIN, output_type="ndarray")
+            p = cKDTree(np.column_stack([x[lo:hi], y[lo:hi]])).query_pairs(d_.interaction_cutoff + VERLET_SKIN,
+                                                                           output_type="ndarray")
             blocks[g] = (p[:, 0] + lo, p[:, 1] + lo)
             changed = True
         if changed:
             I = np.concatenate([blocks[g][0] for g in blocks] or [np.zeros(0, np.int64)])
             J = np.concatenate([blocks[g][1] for g in blocks] or [np.zeros(0, np.int64)])
-        dx, dy = x[J] - x[I], y[J] - y[I]
-        dist = np.sqrt(dx * dx + dy * dy)
-        near = (dist < cutoff) & (dist > 0)
-        safe = np.where(near, dist, 1.0)
-        q = (safe - contact) / d_.attraction_scale
-        mag = np.where(safe < contact, -d_.repulsion * (contact - safe), d_.attraction * q * np.exp(-q))
-        mag = np.where(near, mag / safe, 0.0)
-        fx, fy = dx * mag, dy * mag
+        fx, fy = pair_forces(x[J] - x[I], y[J] - y[I], config)
         x = np.minimum(np.maximum(x + d_.relax_rate * (np.bincount(I, fx, N) - np.bincount(J, fx, N)), 0), d_.width - 1)
         y = np.minimum(np.maximum(y + d_.relax_rate * (np.bincount(I, fy, N) - np.bincount(J, fy, N)), 0),
                        d_.height - 1)
