@@ -27,6 +27,7 @@ plain elementwise numpy:
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,6 +47,8 @@ from .development import (
 from .genome import Genome
 from .grid import deposit_many, diffuse, sample_many
 from .grn import GRN
+
+BATCH = 32  # genomes developed together (16 and 64 were 3-8 % slower on evolved populations)
 
 
 @dataclass(frozen=True)
@@ -145,14 +148,24 @@ class PaddedGRN:
         return np.where(on, h, 0.0)
 
 
-def develop_many(genomes: list[Genome], config: Config | None = None) -> list[Embryo]:
-    """``[develop(g, config) for g in genomes]``, computed together (module docstring).
+def develop_many(genomes: list[Genome], config: Config | None = None, batch: int = BATCH) -> list[Embryo]:
+    """``[develop(g, config) for g in genomes]``, ``batch`` genomes computed together (module docstring).
 
-    Memory: the batch's TF fields, G x T x width x height float64 (about
-    1 MB per genome at the defaults); callers pass batches of tens.
+    Each embryo's ``fields`` is a view of its batch's (G, T, width, height)
+    float64 array, about 1 MB per genome at the defaults; ``assess`` builds
+    each batch's bodies before it develops the next.
     """
     config = config or Config()
     genomes = list(genomes)
+    if batch < 1:
+        raise ValueError(f"develop_many: batch must be at least 1, got {batch}")
+    n_batches = max(1, -(-len(genomes) // batch))
+    cuts = [len(genomes) * i // n_batches for i in range(n_batches + 1)]  # batches of even size
+    return [e for a, b in itertools.pairwise(cuts) for e in _develop_batch(genomes[a:b], config)]
+
+
+def _develop_batch(genomes: list[Genome], config: Config) -> list[Embryo]:
+    """``develop_many`` of one batch."""
     if not genomes:
         return []
     d_ = config.dev

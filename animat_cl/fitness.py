@@ -25,7 +25,6 @@ converged in dt "unconverged", and ``case_fitness`` scores a case.  Everything e
 
 from __future__ import annotations
 
-import itertools
 import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -48,7 +47,7 @@ SWIM_CASES = ("swim", "swim_cpg_unconnected")  # built bodies that are swum
 DIVERGED = "diverged"                          # a swim that turned non-finite
 UNCONVERGED = "unconverged"                    # a candidate whose distance the guard found not converged in dt
 SWUM_CASES = SWIM_CASES + (DIVERGED, UNCONVERGED)  # what a swum body can end as
-DEVELOP_BATCH = 32  # genomes developed together: their TF fields take about 1 MB each
+DEVELOP_CHUNK = 64  # genomes developed before their bodies are built: their TF fields take about 1 MB each
 
 
 @dataclass
@@ -141,20 +140,19 @@ def build_body(embryo: Embryo, config: Config, seed) -> tuple[Body | None, str]:
 def grow(genomes: list[Genome], seeds, config: Config) -> tuple[list, list, list, float, float]:
     """Develop and build each genome: (bodies, cases, n_cells, seconds developing, seconds building).
 
-    ``DEVELOP_BATCH`` genomes at a time (``development_batch.develop_many``,
-    bit for bit ``develop``): an embryo carries its TF fields (about 1 MB),
-    so only the bodies are kept; memory stays linear in the bodies swum.
+    ``DEVELOP_CHUNK`` genomes at a time (``development_batch.develop_many``,
+    bit for bit ``develop``, in its batches): an embryo carries its TF
+    fields (about 1 MB), so only the bodies are kept; memory stays linear in
+    the bodies swum.
     """
     bodies, cases, n_cells = [], [], []
     t_dev = t_build = 0.0
     genomes, seeds = list(genomes), list(seeds)
-    n_batches = -(-len(genomes) // DEVELOP_BATCH)
-    cuts = [len(genomes) * i // n_batches for i in range(n_batches + 1)]  # batches of even size
-    for a, b in itertools.pairwise(cuts):
+    for a in range(0, len(genomes), DEVELOP_CHUNK):
         t0 = time.perf_counter()
-        embryos = develop_many(genomes[a:b], config)
+        embryos = develop_many(genomes[a:a + DEVELOP_CHUNK], config)
         t1 = time.perf_counter()
-        for emb, seed in zip(embryos, seeds[a:b]):
+        for emb, seed in zip(embryos, seeds[a:a + DEVELOP_CHUNK]):
             body, case = build_body(emb, config, seed)
             n_cells.append(emb.n_cells)
             bodies.append(body)

@@ -22,7 +22,7 @@ import time
 import numpy as np
 
 from animat_cl import Config, Evaluator, Genome, assess, develop, develop_many
-from animat_cl.fitness import CASES, DEVELOP_BATCH, SWIM_CASES, SWUM_CASES
+from animat_cl.fitness import CASES, SWIM_CASES, SWUM_CASES
 
 SIZE_BINS = ((0, 0), (1, 9), (10, 99), (100, 299), (300, 500), (501, 10**9))
 
@@ -51,11 +51,9 @@ def main():
         label = f"{lo}-{hi}" if hi < 10**9 else f">{lo - 1}"
         by_size[label] = {"genomes": int(m.sum()), "mean_ms": round(1e3 * times[m].mean(), 2) if m.any() else None}
 
-    batched = []  # the same genomes through develop_many, in fitness.grow's batches
-    for k in range(0, len(genomes), DEVELOP_BATCH):
-        t0 = time.perf_counter()
-        develop_many(genomes[k:k + DEVELOP_BATCH], config)
-        batched.append(time.perf_counter() - t0)
+    t0 = time.perf_counter()  # the same genomes through develop_many, in its batches
+    develop_many(genomes, config)
+    batched = time.perf_counter() - t0
 
     evaluator = Evaluator(config, device=args.device)
     evaluator.evaluate([])  # nothing to build twice: the program is built in __init__
@@ -68,8 +66,8 @@ def main():
         "dev_steps": config.dev.steps,
         "develop_ms_mean": round(1e3 * times.mean(), 2), "develop_ms_p90": round(1e3 * np.percentile(times, 90), 2),
         "develop_by_cells": by_size,
-        "develop_many_ms_mean": round(1e3 * sum(batched) / len(genomes), 2),
-        "develop_many_speedup": round(times.sum() / sum(batched), 2),
+        "develop_many_ms_mean": round(1e3 * batched / len(genomes), 2),
+        "develop_many_speedup": round(times.sum() / batched, 2),
         "assess_s": round(total, 3), "assess_develop_s": round(a.seconds_develop, 3),
         "assess_build_s": round(a.seconds_build, 3), "assess_swim_s": round(a.seconds_swim, 3),
         "bodies_swum": int(swum.sum()),

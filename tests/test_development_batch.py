@@ -112,5 +112,16 @@ def test_grow_builds_the_bodies_of_one_by_one_development():
     assert swum >= 3
 
 
-def test_an_empty_batch_is_empty():
+def test_an_empty_list_is_empty_and_the_batch_size_is_checked():
     assert develop_many([], Config()) == []
+    with pytest.raises(ValueError, match="batch must be at least 1"):
+        develop_many(random_genomes(2, 0, Config()), Config(), batch=0)
+
+
+def test_any_batch_size_gives_the_same_embryos():
+    config = Config()
+    genomes = random_genomes(7, 21, config)
+    whole = develop_many(genomes, config, batch=7)
+    for batch in (1, 3):
+        for a, b in zip(whole, develop_many(genomes, config, batch=batch)):
+            assert np.array_equal(a.positions, b.positions) and np.array_equal(a.fields, b.fields)
