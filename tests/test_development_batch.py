@@ -55,6 +55,8 @@ def test_random_genomes_develop_bit_for_bit_as_one_by_one():
     {"division": "mirrored", "founders": 2},
     {"max_cells": 40},                     # the cap drops divisions, genome by genome
     {"width": 30, "height": 24},           # embryos reach the grid's edges
+    {"founders": 2, "max_cells": 1},       # the cap below the founders: no division at all
+    {"steps": 0},                          # the founders as they were placed
 ])
 def test_options_develop_bit_for_bit(dev):
     config = Config.from_dict({"dev": dev})
