@@ -6,8 +6,8 @@ that generation, else ``replay.robust``), the first generation whose stored
 best is elongated (length / width > 3 along its principal axes and at least
 two cells across, ``analysis.shape``), that last best's cells and CPGs, its
 rear flare and whether that makes a tail-fin-like triangle (``tailfin``:
-the end that trails in its recorded swim), and the mean seconds per
-generation.
+the end that trails in its recorded swim), and the seconds per generation
+(the mean over the run, and the median of its last ``RECENT``).
 
     python bench/reproduction.py results/paper/paper/seed*.h5 [--seeds 30] [--every 1] [--markdown]
 
@@ -29,6 +29,7 @@ from animat_cl.replay import last_robust, load_individual
 from animat_cl.tailfin import FIN_RATIO, rear_flare_of
 
 PAPER = (53.9, 82.3, 53.5, 62.2)  # the paper's final best distances, runs 1-4 (1000 generations)
+RECENT = 50  # generations of the recent pace
 ELONGATED = 3.0                   # length / width above this, and two or more cells across
 
 
@@ -63,6 +64,9 @@ def row(path, n_seeds: int, every: int) -> dict:
             "last_aspect": round(s.aspect, 2) if s else None, "last_cells_across": s.cells_across if s else None,
             "rear_flare": None if np.isnan(flare) else round(flare, 2), "tail_fin": bool(flare >= FIN_RATIO),
             "seconds_per_generation": float(np.mean(info.history["seconds_total"])),
+            # a generation paused or shared with other work counts in the mean; the median of
+            # the last RECENT is the undisturbed pace of the run's current bodies
+            "seconds_per_generation_recent_median": float(np.median(info.history["seconds_total"][-RECENT:])),
             "machine": {"host": platform.node(), "cores": os.cpu_count(), "python": platform.python_version()}}
 
 
@@ -78,14 +82,16 @@ def main():
         print(json.dumps(r), flush=True)
     if args.markdown:
         print("\n| run | paper: final best (gen 999) | ours: generations done | stored best | 30 seeds: mean ± sd "
-              "| first elongated (gen) | cells | CPGs | length / width | rear flare (tail fin) | s per generation |")
+              "| first elongated (gen) | cells | CPGs | length / width | rear flare (tail fin) "
+              f"| s per generation: mean (median of the last {RECENT}) |")
         print("|---|---|---|---|---|---|---|---|---|---|---|")
         for i, r in enumerate(rows):
             paper = PAPER[i] if i < len(PAPER) else float("nan")
             print(f"| seed {r['seed']} | {paper} | {r['generations_done']} | {r['stored_best_distance']:.2f} | "
                   f"{r['robust_mean']:.2f} ± {r['robust_sd']:.2f} | {r['first_elongated_generation']} | "
                   f"{r['cells']} | {r['cpgs']} | {r['last_aspect']} | {r['rear_flare']} "
-                  f"({'yes' if r['tail_fin'] else 'no'}) | {r['seconds_per_generation']:.1f} |")
+                  f"({'yes' if r['tail_fin'] else 'no'}) | {r['seconds_per_generation']:.1f} "
+                  f"({r['seconds_per_generation_recent_median']:.1f}) |")
 
 
 if __name__ == "__main__":
