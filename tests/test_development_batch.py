@@ -8,18 +8,20 @@ batched code takes another path than plain elementwise numpy.
 
 from __future__ import annotations
 
+import itertools
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 from helpers import die, div, genome, neuron, ru, tf
 
-from animat_cl import Config, Genome, develop, es, runfile
+from animat_cl import Config, Genome, develop
 from animat_cl.development_batch import develop_many
 from animat_cl.fitness import build_body, grow
+from animat_cl.genome import mutate
 
-RESULTS = Path(__file__).resolve().parent.parent / "results"
-EVOLVED = [RESULTS / "precision" / "float32" / f"seed{s}.h5" for s in (1, 3)]
+DATA = Path(__file__).resolve().parent / "data"
 
 
 def assert_same_embryos(genomes, config):
@@ -86,14 +88,22 @@ def test_odd_genomes_in_a_batch_of_ordinary_ones(name, odd):
     assert batch[3].n_cells > 1
 
 
-@pytest.mark.parametrize("path", EVOLVED, ids=lambda p: p.stem)
-def test_evolved_genomes_develop_bit_for_bit(path):
-    if not path.is_file():
-        pytest.skip(f"{path} not committed")
-    config, _ = runfile.read_config(path)
-    state = runfile.load_state(path)
-    offspring = es.ask(state, config).genomes[:20]
-    assert_same_embryos(list(state.parents.genomes) + offspring, config)
+def evolved(name):
+    """Parents of a committed run (tests/data/make_evolved_genomes.py) and the config they grew under."""
+    with np.load(DATA / "evolved_genomes.npz") as f:
+        meta = {m["name"]: m for m in json.loads(str(f["meta"]))["sources"]}[name]
+        off, kinds, values = f[f"{name}/offsets"], f[f"{name}/kinds"], f[f"{name}/values"]
+    genomes = [Genome(kinds[a:b], values[a:b]) for a, b in itertools.pairwise(off)]
+    return genomes, Config.from_dict(meta["config"])
+
+
+@pytest.mark.parametrize("name", ["float32-seed1", "float32-seed3", "mirrored"])
+def test_evolved_genomes_and_their_mutants_develop_bit_for_bit(name):
+    parents, config = evolved(name)
+    rng = np.random.default_rng(4)
+    mutants = [mutate(g, 0.01, rng)[0] for g in parents[:8]]
+    batch = assert_same_embryos(parents + mutants, config)
+    assert np.median([e.n_cells for e in batch]) >= 10  # evolved bodies, not dead embryos
 
 
 def test_grow_builds_the_bodies_of_one_by_one_development():
