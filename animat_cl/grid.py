@@ -30,35 +30,7 @@ def bilinear(points: np.ndarray, width: int, height: int):
 
 def sample(fields: np.ndarray, points: np.ndarray) -> np.ndarray:
     """(p, m) bilinear values of fields (m, W, H) at points (p, 2)."""
-    m, W, H = fields.shape
-    i0, j0, w = bilinear(points, W, H)
-    f = fields
-    return (f[:, i0, j0] * w[:, 0] + f[:, i0 + 1, j0] * w[:, 1]
-            + f[:, i0, j0 + 1] * w[:, 2] + f[:, i0 + 1, j0 + 1] * w[:, 3]).T
-
-
-def deposit(fields: np.ndarray, points: np.ndarray, amounts: np.ndarray) -> None:
-    """Add amounts (p, m) at points (p, 2) onto fields (m, W, H), bilinearly (mass conserving)."""
-    m, W, H = fields.shape
-    if not len(points) or not m:
-        return
-    i0, j0, w = bilinear(points, W, H)
-    base = i0 * H + j0
-    idx = np.concatenate([base, base + H, base + 1, base + H + 1])      # (4p,) corners
-    wt = w.T.reshape(-1)                                                 # same order
-    vals = (np.tile(amounts, (4, 1)) * wt[:, None]).ravel()              # (4p * m,) corner-major
-    # Sum the contributions per touched point and species first, then add the
-    # sums: each sum is built in the same order as a full-grid bincount would
-    # (corner entries in order), so the result is bit-identical to
-    # fields += bincount(...) without building a whole (m, W, H) array.
-    points, slot = np.unique(idx, return_inverse=True)
-    compact = (slot.reshape(-1)[:, None] * m + np.arange(m)[None, :]).ravel()
-    sums = np.bincount(compact, weights=vals, minlength=len(points) * m).reshape(len(points), m)
-    view = fields.reshape(m, W * H)
-    if np.shares_memory(view, fields):  # contiguous: a view, so the update lands in fields
-        view[:, points] += sums.T
-    else:
-        fields[:, points // H, points % H] += sums.T
+    return sample_many(fields[None], np.zeros(len(points), np.int64), points)
 
 
 def sample_many(fields: np.ndarray, gid: np.ndarray, points: np.ndarray) -> np.ndarray:
@@ -70,26 +42,38 @@ def sample_many(fields: np.ndarray, gid: np.ndarray, points: np.ndarray) -> np.n
             + f[gid, :, i0, j0 + 1] * w[:, 2, None] + f[gid, :, i0 + 1, j0 + 1] * w[:, 3, None])
 
 
+def deposit(fields: np.ndarray, points: np.ndarray, amounts: np.ndarray) -> None:
+    """Add amounts (p, m) at points (p, 2) onto fields (m, W, H), bilinearly (mass conserving)."""
+    deposit_many(fields[None], np.zeros(len(points), np.int64), points, amounts)
+
+
 def deposit_many(fields: np.ndarray, gid: np.ndarray, points: np.ndarray, amounts: np.ndarray) -> None:
     """``deposit`` onto many embryos' fields (G, m, W, H): point k's amounts (p, m) land on fields[gid[k]].
 
-    Bit for bit one ``deposit`` per embryo: a point's sum over the corner
-    entries adds the same terms in the same (corner-major) order, since no
-    grid point of one embryo is one of another's.
+    The contributions are summed per touched grid point and species first,
+    then the sums added: each sum is built in the same order as a full-grid
+    bincount would (corner entries in order), so the result is bit-identical
+    to fields += bincount(...) without building a whole (G, m, W, H) array,
+    and to one ``deposit`` per embryo, since no grid point of one embryo is
+    one of another's.
     """
     G, m, W, H = fields.shape
     if not len(points) or not m:
         return
     i0, j0, w = bilinear(points, W, H)
     base = gid * (W * H) + i0 * H + j0
-    idx = np.concatenate([base, base + H, base + 1, base + H + 1])
-    wt = w.T.reshape(-1)
-    vals = (np.tile(amounts, (4, 1)) * wt[:, None]).ravel()
+    idx = np.concatenate([base, base + H, base + 1, base + H + 1])      # (4p,) corners
+    wt = w.T.reshape(-1)                                                 # same order
+    vals = (np.tile(amounts, (4, 1)) * wt[:, None]).ravel()              # (4p * m,) corner-major
     touched, slot = np.unique(idx, return_inverse=True)
     compact = (slot.reshape(-1)[:, None] * m + np.arange(m)[None, :]).ravel()
     sums = np.bincount(compact, weights=vals, minlength=len(touched) * m).reshape(len(touched), m)
-    view = fields.reshape(G, m, W * H)  # fields is contiguous (develop_many makes it), so a view
-    view[touched // (W * H), :, touched % (W * H)] += sums
+    g, point = touched // (W * H), touched % (W * H)
+    view = fields.reshape(G, m, W * H)
+    if np.shares_memory(view, fields):  # contiguous: a view, so the update lands in fields
+        view[g, :, point] += sums
+    else:
+        fields[g, :, point // H, point % H] += sums
 
 
 def diffuse(fields: np.ndarray, rates: np.ndarray) -> np.ndarray:
