@@ -24,7 +24,8 @@ from scipy.spatial import cKDTree
 
 from .body import Body
 from .config import Config
-from .development import Embryo, develop
+from .development import Embryo
+from .development_batch import develop_many
 from .fitness import SWIM_CASES, classify
 from .genome import KIND_NAMES, RU, TF, Genome
 from .morphology import BodyInfo, build
@@ -315,13 +316,13 @@ def knockouts(genome: Genome, config: Config, seeds, evaluator) -> Knockouts:
     tf_species = np.full(len(genome), -1)  # species index of every TF SU in a gene (GRN.from_genome order)
     tf_units = (genes.gene >= 0) & (kinds == TF)
     tf_species[tf_units] = 2 + np.arange(int(tf_units.sum()))
-    intact_emb = develop(genome, config)
+    # every knock-out developed in one develop_many call (bit for bit develop, faster)
+    intact_emb, *knocked = develop_many([genome] + [knockout(genome, k) for k in range(genes.n_genes)], config)
     intact_built = _built(intact_emb, config, seeds)
     intact, to_swim = _outcome(intact_emb, intact_built, config, len(seeds))
     pending = [(intact, to_swim)]
     effects = []
-    for k in range(genes.n_genes):
-        emb = develop(knockout(genome, k), config)
+    for k, emb in enumerate(knocked):
         first = _built(emb, config, seeds[:1])[0]
         same_geo = _same_geometry(intact_emb, emb)
         units = np.flatnonzero(genes.gene == k)
