@@ -149,9 +149,10 @@ static void forces(const body_t *B, global const real *restrict x, global const 
 /* Right side of Eq. (1) for c = [u | v]; g = [du | dv].  All rho_i are equal,
  * so rho_i / rho_j = 1, and the coupling is
  *   -k (|N_i| x_i - sum_{j in N_i} R(phi_ij) x_j),
- * summed sender by sender (column j of a dense k x k matrix), four senders per
- * pass, so each inner loop runs over receivers i contiguously, vectorises and
- * reads and writes the sums once per four columns.  Without phase delays the
+ * summed sender by sender (column j of a dense k x k matrix), eight senders per
+ * pass (then four, then one), so each inner loop runs over receivers i
+ * contiguously, vectorises and reads and writes the sums once per eight
+ * columns.  Without phase delays the
  * matrix holds link counts as uchar (R = identity): an eighth of the memory
  * traffic of a double matrix.  Reference: cpg_rhs. */
 static void cpg_rhs(const body_t *B, global const real *restrict c, global real *restrict g)
@@ -174,6 +175,33 @@ static void cpg_rhs(const body_t *B, global const real *restrict c, global real 
 #endif
     int j = 0;
     if (!B->real_matrix) {
+        /* Eight senders per pass: two four-sender sums added to g in
+         * turn, bit for bit two four-sender passes with half their loads
+         * and stores of gu and gv (3 % of the swim on CPG-rich bodies). */
+        for (; j + 8 <= k; j += 8) {
+            global const uchar *restrict a0 = B->mcnt + j * k, *restrict a1 = a0 + k;
+            global const uchar *restrict a2 = a1 + k, *restrict a3 = a2 + k;
+            global const uchar *restrict a4 = a3 + k, *restrict a5 = a4 + k;
+            global const uchar *restrict a6 = a5 + k, *restrict a7 = a6 + k;
+            const real u0 = R(CPG_K) * c[j], u1 = R(CPG_K) * c[j + 1];
+            const real u2 = R(CPG_K) * c[j + 2], u3 = R(CPG_K) * c[j + 3];
+            const real u4 = R(CPG_K) * c[j + 4], u5 = R(CPG_K) * c[j + 5];
+            const real u6 = R(CPG_K) * c[j + 6], u7 = R(CPG_K) * c[j + 7];
+            const real v0 = R(CPG_K) * c[k + j], v1 = R(CPG_K) * c[k + j + 1];
+            const real v2 = R(CPG_K) * c[k + j + 2], v3 = R(CPG_K) * c[k + j + 3];
+            const real v4 = R(CPG_K) * c[k + j + 4], v5 = R(CPG_K) * c[k + j + 5];
+            const real v6 = R(CPG_K) * c[k + j + 6], v7 = R(CPG_K) * c[k + j + 7];
+            for (int i = 0; i < k; ++i) {
+                const real w0 = a0[i], w1 = a1[i], w2 = a2[i], w3 = a3[i];
+                const real w4 = a4[i], w5 = a5[i], w6 = a6[i], w7 = a7[i];
+                const real pu = (w0 * u0 + w1 * u1) + (w2 * u2 + w3 * u3);
+                const real qu = (w4 * u4 + w5 * u5) + (w6 * u6 + w7 * u7);
+                const real pv = (w0 * v0 + w1 * v1) + (w2 * v2 + w3 * v3);
+                const real qv = (w4 * v4 + w5 * v5) + (w6 * v6 + w7 * v7);
+                gu[i] = (gu[i] + pu) + qu;
+                gv[i] = (gv[i] + pv) + qv;
+            }
+        }
         for (; j + 4 <= k; j += 4) {
             global const uchar *restrict a0 = B->mcnt + j * k, *restrict a1 = a0 + k;
             global const uchar *restrict a2 = a1 + k, *restrict a3 = a2 + k;
