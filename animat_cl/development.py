@@ -136,28 +136,45 @@ def relax(pos: np.ndarray, config: Config) -> np.ndarray:
     with a skin (a Verlet list), rebuilt once a cell has moved half the skin,
     so every pair closer than the cutoff is always among the candidates.
     """
-    d_ = config.dev
     n = len(pos)
     if n < 2:
         return pos
     x, y = pos[:, 0].copy(), pos[:, 1].copy()
     built = None
-    for _ in range(d_.relax_substeps):
+    for _ in range(config.dev.relax_substeps):
         if n < ALL_PAIRS_BELOW:
             if built is None:
                 i, j = _all_pairs(n)
                 built = True
-        elif built is None or np.max(np.hypot(x - built[0], y - built[1])) > VERLET_SKIN / 2:
+        elif verlet_stale(x, y, built):
             built = (x.copy(), y.copy())
-            pairs = cKDTree(np.column_stack([x, y])).query_pairs(d_.interaction_cutoff + VERLET_SKIN,
-                                                                   output_type="ndarray")
-            i, j = pairs[:, 0], pairs[:, 1]
-        fx, fy = pair_forces(x[j] - x[i], y[j] - y[i], config)
-        # minimum(maximum(...)) is np.clip's result, at a fraction of its call overhead
-        x = np.minimum(np.maximum(x + d_.relax_rate * (np.bincount(i, fx, n) - np.bincount(j, fx, n)), 0), d_.width - 1)
-        y = np.minimum(np.maximum(y + d_.relax_rate * (np.bincount(i, fy, n) - np.bincount(j, fy, n)), 0),
-                       d_.height - 1)
+            i, j = candidate_pairs(x, y, config)
+        x, y = relax_substep(x, y, i, j, config)
     return np.column_stack([x, y])
+
+
+def verlet_stale(x: np.ndarray, y: np.ndarray, built: tuple | None) -> bool:
+    """The Verlet list made at ``built`` = (x0, y0) is stale: none yet, or a cell has moved half the skin."""
+    return built is None or np.max(np.hypot(x - built[0], y - built[1])) > VERLET_SKIN / 2
+
+
+def candidate_pairs(x: np.ndarray, y: np.ndarray, config: Config) -> tuple[np.ndarray, np.ndarray]:
+    """(i, j) of every pair of cells closer than the cutoff plus the Verlet skin (a KD-tree query)."""
+    pairs = cKDTree(np.column_stack([x, y])).query_pairs(config.dev.interaction_cutoff + VERLET_SKIN,
+                                                         output_type="ndarray")
+    return pairs[:, 0], pairs[:, 1]
+
+
+def relax_substep(x: np.ndarray, y: np.ndarray, i: np.ndarray, j: np.ndarray, config: Config):
+    """One x += rate * F over the candidate pairs (i, j), clipped to the area: the new (x, y)."""
+    d_ = config.dev
+    n = len(x)
+    fx, fy = pair_forces(x[j] - x[i], y[j] - y[i], config)
+    # minimum(maximum(...)) is np.clip's result, at a fraction of its call overhead
+    x = np.minimum(np.maximum(x + d_.relax_rate * (np.bincount(i, fx, n) - np.bincount(j, fx, n)), 0), d_.width - 1)
+    y = np.minimum(np.maximum(y + d_.relax_rate * (np.bincount(i, fy, n) - np.bincount(j, fy, n)), 0),
+                   d_.height - 1)
+    return x, y
 
 
 def clip_to_area(pos: np.ndarray, config: Config) -> np.ndarray:

@@ -31,18 +31,18 @@ import itertools
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from .config import Config
 from .development import (
     ALL_PAIRS_BELOW,
-    VERLET_SKIN,
     Embryo,
     _all_pairs,
+    candidate_pairs,
     founders,
     maternal_x,
     midline,
-    pair_forces,
+    relax_substep,
+    verlet_stale,
 )
 from .genome import Genome
 from .grid import deposit_many, diffuse, sample_many
@@ -268,11 +268,9 @@ def relax_many(pos: np.ndarray, gid: np.ndarray, n_genomes: int, config: Config)
     ``ALL_PAIRS_BELOW`` cells, else its own Verlet list, rebuilt when one of
     its cells has moved half the skin), in ``relax``'s order.
     """
-    d_ = config.dev
     counts = np.bincount(gid, minlength=n_genomes)
     bounds = np.r_[0, np.cumsum(counts)]
     x, y = pos[:, 0].copy(), pos[:, 1].copy()
-    N = len(x)
     blocks = {}  # genome -> its pairs (global row indices)
     for g in np.flatnonzero((counts >= 2) & (counts < ALL_PAIRS_BELOW)):
         i, j = _all_pairs(int(counts[g]))
@@ -280,22 +278,17 @@ def relax_many(pos: np.ndarray, gid: np.ndarray, n_genomes: int, config: Config)
     big = np.flatnonzero(counts >= ALL_PAIRS_BELOW)
     built = {}
     I = J = None
-    for _ in range(d_.relax_substeps):
+    for _ in range(config.dev.relax_substeps):
         changed = I is None
         for g in big:
             lo, hi = bounds[g], bounds[g + 1]
-            if g in built and not np.max(np.hypot(x[lo:hi] - built[g][0], y[lo:hi] - built[g][1])) > VERLET_SKIN / 2:
-                continue
-            built[g] = (x[lo:hi].copy(), y[lo:hi].copy())
-            p = cKDTree(np.column_stack([x[lo:hi], y[lo:hi]])).query_pairs(d_.interaction_cutoff + VERLET_SKIN,
-                                                                           output_type="ndarray")
-            blocks[g] = (p[:, 0] + lo, p[:, 1] + lo)
-            changed = True
+            if verlet_stale(x[lo:hi], y[lo:hi], built.get(g)):
+                built[g] = (x[lo:hi].copy(), y[lo:hi].copy())
+                i, j = candidate_pairs(x[lo:hi], y[lo:hi], config)
+                blocks[g] = (i + lo, j + lo)
+                changed = True
         if changed:
             I = np.concatenate([blocks[g][0] for g in blocks] or [np.zeros(0, np.int64)])
             J = np.concatenate([blocks[g][1] for g in blocks] or [np.zeros(0, np.int64)])
-        fx, fy = pair_forces(x[J] - x[I], y[J] - y[I], config)
-        x = np.minimum(np.maximum(x + d_.relax_rate * (np.bincount(I, fx, N) - np.bincount(J, fx, N)), 0), d_.width - 1)
-        y = np.minimum(np.maximum(y + d_.relax_rate * (np.bincount(I, fy, N) - np.bincount(J, fy, N)), 0),
-                       d_.height - 1)
+        x, y = relax_substep(x, y, I, J, config)
     return np.column_stack([x, y])
