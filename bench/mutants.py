@@ -1,6 +1,6 @@
 """Planted bugs that the test suite must catch (issue 16): a mutation check.
 
-Each mutant below is a short list of exact text edits (file, original,
+Each mutant (bench/mutant_list.py) is a short list of exact text edits (file, original,
 replacement) to the kernel, the numpy reference or the host code, with the
 tests expected to catch it.  For each mutant the script copies the
 repository's code and tests to a temporary folder, applies the edits there
@@ -35,121 +35,10 @@ import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+from mutant_list import MUTANTS, SUITE  # bench/mutant_list.py, beside this script
+
 ROOT = Path(__file__).resolve().parents[1]
 COPY = ("animat_cl", "kernels", "tests", "pyproject.toml")
-SWIM = "kernels/swim.cl"
-REF = "animat_cl/swim_reference.py"
-
-# Every mutant: name, what it breaks, edits [(file, original, replacement[, count])], catchers (test
-# functions, "file::name", that must fail; the files of the catchers are what runs by default).
-MUTANTS = [
-    {
-        "name": "phase-loop-sign",
-        "what": "sign flip in the 4-sender phase-delay loop: R(phi) x_j with -sin for +sin (kernel)",
-        "edits": [(SWIM, "gu[i] += (m0[i] * u0 - s0[i] * v0)", "gu[i] += (m0[i] * u0 + s0[i] * v0)")],
-        "catchers": ["tests/test_evolved_bodies.py::test_phase_delays_float64_match_reference",
-                     "tests/test_evolved_bodies.py::test_float32_within_tolerance"],
-    },
-    {
-        "name": "count-remainder-offset",
-        "what": "wrong sender offset in the link-count remainder loop (senders j >= 4; the production path)",
-        "edits": [(SWIM, "global const uchar *restrict a0 = B->mcnt + j * k;",
-                   "global const uchar *restrict a0 = B->mcnt + (j & 3) * k;")],
-        "catchers": ["tests/test_evolved_bodies.py::test_link_counts_float64_match_reference",
-                     "tests/test_evolved_bodies.py::test_float32_within_tolerance"],
-    },
-    {
-        "name": "count-loop-weight",
-        "what": "the fourth sender of each pass subtracted in the link-count loop",
-        "edits": [(SWIM, "gu[i] += (w0 * u0 + w1 * u1) + (w2 * u2 + w3 * u3);",
-                   "gu[i] += (w0 * u0 + w1 * u1) + (w2 * u2 - w3 * u3);")],
-        "catchers": ["tests/test_evolved_bodies.py::test_link_counts_float64_match_reference"],
-    },
-    {
-        "name": "phase-remainder-offset",
-        "what": "the sine matrix of the wrong sender (k - 1 - j for j) in the phase-delay remainder loop",
-        "edits": [(SWIM, "*restrict ms = B->msin + j * k;", "*restrict ms = B->msin + (k - 1 - j) * k;")],
-        "catchers": ["tests/test_evolved_bodies.py::test_phase_delays_float64_match_reference"],
-    },
-    {
-        "name": "drag-swap",
-        "what": "lambda_T and lambda_N swapped (Eqs. 11/12) in kernel AND reference",
-        "edits": [(SWIM, "const real ft = -R(DRAG_T) * vt", "const real ft = -R(DRAG_N) * vt"),
-                  (SWIM, "const real fn = -R(DRAG_N) * vn", "const real fn = -R(DRAG_T) * vn"),
-                  (REF, "ft = -config.swim.drag_t *", "ft = -config.swim.drag_n *"),
-                  (REF, "fn = -config.swim.drag_n *", "fn = -config.swim.drag_t *")],
-        "catchers": ["tests/test_hand_physics.py::test_reference_drag_by_hand",
-                     "tests/test_hand_physics.py::test_reference_drag_of_a_hanging_cell_by_hand",
-                     "tests/test_hand_physics.py::test_kernel_drag_by_hand"],
-    },
-    {
-        "name": "hanging-tangent",
-        "what": "a hanging cell's tangent along its spring instead of across it, in kernel AND reference",
-        "edits": [(SWIM, "const real hx = py[c] - py[p], hy = px[p] - px[c];",
-                   "const real hx = px[p] - px[c], hy = py[p] - py[c];"),
-                  (REF, "t[hang] = np.column_stack([-spoke[:, 1], spoke[:, 0]])", "t[hang] = spoke")],
-        "catchers": ["tests/test_hand_physics.py::test_reference_drag_of_a_hanging_cell_by_hand",
-                     "tests/test_hand_physics.py::test_kernel_drag_by_hand"],
-    },
-    {
-        "name": "muscle-sign",
-        "what": "the bounded stroke runs the wrong way (1 - y for 1 + y: longest at y = +1), kernel AND reference",
-        "edits": [(SWIM, "(L0i < R(REST_N) ? L0i : R(REST_N)) * (R(1) + y[S[i]])",
-                   "(L0i < R(REST_N) ? L0i : R(REST_N)) * (R(1) - y[S[i]])"),
-                  (REF, "np.minimum(L0, b.rest_normal) * (1.0 + y) / 2.0",
-                   "np.minimum(L0, b.rest_normal) * (1.0 - y) / 2.0")],
-        "catchers": ["tests/test_physics.py::test_reference_stroke_law_by_hand",
-                     "tests/test_physics.py::test_kernel_stroke_law_by_hand"],
-    },
-    {
-        "name": "rk4-weight",
-        "what": "wrong RK4 weights (1/6, 1/3, 1/6, 1/3) in the tableau kernel and reference share",
-        "edits": [("animat_cl/evaluator.py", '"rk4": ((0.0, 0.5, 0.5, 1.0), (1 / 6, 1 / 3, 1 / 3, 1 / 6), 4)',
-                   '"rk4": ((0.0, 0.5, 0.5, 1.0), (1 / 6, 1 / 3, 1 / 6, 1 / 3), 4)')],
-        "catchers": ["tests/test_physics.py::test_cpg_convergence_order",
-                     "tests/test_physics.py::test_swim_distance_convergence_order"],
-    },
-    {
-        "name": "rk4-weight-kernel",
-        "what": "the kernel's last two stage weights swapped (the reference keeps the tableau)",
-        "edits": [(SWIM, "const real W[4] = {R(RK_B0), R(RK_B1), R(RK_B2), R(RK_B3)};",
-                   "const real W[4] = {R(RK_B0), R(RK_B1), R(RK_B3), R(RK_B2)};")],
-        "catchers": ["tests/test_kernel_vs_reference.py::test_float64_distance_matches_reference",
-                     "tests/test_evolved_bodies.py::test_link_counts_float64_match_reference"],
-    },
-    {
-        "name": "no-centring",
-        "what": "bodies no longer moved to the origin before the swim (float32 loses precision far out)",
-        "edits": [("animat_cl/batch.py", "centre /= np.maximum(n, 1)[:, None]", "centre[:] = 0.0")],
-        "catchers": ["tests/test_float32.py::test_float32_body_far_from_the_origin"],
-    },
-    {
-        "name": "eq9-distance-scale",
-        "what": "Eq. 9 with d - c3 for d - 10 c3",
-        "edits": [("animat_cl/morphology.py", "(dist - 10.0 * c[:, 2:3])", "(dist - c[:, 2:3])")],
-        "catchers": ["tests/test_hand_physics.py::test_eq9_threshold_by_hand",
-                     "tests/test_morphology.py::test_link_frequencies_match_eq9"],
-    },
-    {
-        "name": "eq9-threshold-direction",
-        "what": "a link when p > phi instead of p < phi",
-        "edits": [("animat_cl/morphology.py", "link = p < phi[i, j]", "link = p > phi[i, j]")],
-        "catchers": ["tests/test_hand_physics.py::test_eq9_threshold_by_hand",
-                     "tests/test_morphology.py::test_link_frequencies_match_eq9"],
-    },
-    {
-        "name": "ring-start-edge",
-        "what": "the ring walk leaves its start cell by the last neighbour instead of the first",
-        "edits": [("animat_cl/morphology.py", "e0 = int(first[start])", "e0 = int(first[start] + deg[start] - 1)")],
-        "catchers": ["tests/test_ring_walk.py::test_walk_starting_at_a_pinch_cell"],
-    },
-]
-
-# --suite: the tests of the swim, the body and their physics
-SUITE = ["tests/test_kernel_vs_reference.py", "tests/test_physics.py", "tests/test_evolved_bodies.py",
-         "tests/test_hand_physics.py", "tests/test_float32.py", "tests/test_ring_walk.py",
-         "tests/test_morphology.py", "tests/test_device_paths.py", "tests/test_launch_split.py",
-         "tests/test_body.py"]
 
 
 class TargetError(Exception):

@@ -95,6 +95,16 @@ def test_deposit_by_hand():
     assert np.count_nonzero(f[0]) == 6 and np.count_nonzero(f[1]) == 5
 
 
+
+def test_deposit_off_centre_by_hand():
+    # x and y fractions differ (0.25, 0.75), so each corner has its own weight: a deposit that
+    # swapped the (i0 + 1, j0) and (i0, j0 + 1) corners passes the symmetric points above
+    f = np.zeros((1, W, H))
+    deposit(f, np.array([[5.25, 7.75]]), np.array([[1.0]]))
+    assert f[0, 5, 7] == 0.75 * 0.25 and f[0, 6, 7] == 0.25 * 0.25
+    assert f[0, 5, 8] == 0.75 * 0.75 and f[0, 6, 8] == 0.25 * 0.75
+    assert np.count_nonzero(f) == 4
+
 def test_deposit_equals_a_full_grid_bincount_bit_for_bit_on_any_layout():
     # deposit sums per touched point; the plain formula adds a whole-grid bincount
     rng = np.random.default_rng(6)

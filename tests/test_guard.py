@@ -64,3 +64,20 @@ def test_the_guard_checks_with_the_step_the_config_names(make_evaluator):
     fine = fine_evaluator(make_evaluator(cfg))
     assert fine.config.swim.dt == pytest.approx(cfg.swim.dt / cfg.fitness.guard_refine)
     assert fine is fine_evaluator(make_evaluator(cfg))      # built once per evaluator
+
+
+def test_no_unchecked_swimmer_stays_a_candidate(make_evaluator):
+    # With a tolerance no swim meets, the guard must go on until no swimmer is left among the
+    # candidates for parenthood: the mu best offspring and the elitists best of offspring and
+    # re-evaluated parents (here the last 40 individuals play the parents). One round, or skipping
+    # the parents, leaves swimmers that moved up when the ones above them were excluded.
+    cfg = config_with(**TINY, fitness={"guard": "exclude", "guard_tolerance": 1e-300})
+    a = _swimmers(cfg, make_evaluator)
+    n_off = len(a.fitness) - 40
+    swum = np.isin(a.case, SWIM_CASES)
+    assert swum[:n_off].sum() > cfg.es.mu + cfg.es.elitists and swum[n_off:].any(), "pick a seed with swimmers"
+    g, counts = guard(a, n_off, cfg, make_evaluator(cfg))
+    top = np.r_[np.argsort(g.fitness[:n_off], kind="stable")[: cfg.es.mu],
+                np.argsort(g.fitness, kind="stable")[: cfg.es.elitists]]
+    assert not np.isin(g.case[top], SWIM_CASES).any(), g.case[top]
+    assert counts["guarded"] == (g.case == UNCONVERGED).sum() > cfg.es.mu + cfg.es.elitists
