@@ -28,7 +28,8 @@ from animat_cl.analysis import shape
 from animat_cl.replay import last_robust, load_individual
 from animat_cl.tailfin import FIN_RATIO, rear_flare_of
 
-PAPER = (53.9, 82.3, 53.5, 62.2)  # the paper's final best distances, runs 1-4 (1000 generations)
+# the paper's final best distances of its runs 1-4 (1000 generations), beside our seeds 1-4
+PAPER = {1: 53.9, 2: 82.3, 3: 53.5, 4: 62.2}
 RECENT = 50  # generations of the recent pace
 ELONGATED = 3.0                   # length / width above this, and two or more cells across
 
@@ -85,10 +86,11 @@ def main():
               "| first elongated (gen) | cells | CPGs | length / width | rear flare (tail fin) "
               f"| s per generation: mean (median of the last {RECENT}) |")
         print("|---|---|---|---|---|---|---|---|---|---|---|")
-        for i, r in enumerate(rows):
-            paper = PAPER[i] if i < len(PAPER) else float("nan")
+        for r in rows:
+            paper = PAPER.get(r["seed"], "—")  # a seed the paper has no run for
+            elongated = r["first_elongated_generation"]
             print(f"| seed {r['seed']} | {paper} | {r['generations_done']} | {r['stored_best_distance']:.2f} | "
-                  f"{r['robust_mean']:.2f} ± {r['robust_sd']:.2f} | {r['first_elongated_generation']} | "
+                  f"{r['robust_mean']:.2f} ± {r['robust_sd']:.2f} | {'—' if elongated is None else elongated} | "
                   f"{r['cells']} | {r['cpgs']} | {r['last_aspect']} | {r['rear_flare']} "
                   f"({'yes' if r['tail_fin'] else 'no'}) | {r['seconds_per_generation']:.1f} "
                   f"({r['seconds_per_generation_recent_median']:.1f}) |")
