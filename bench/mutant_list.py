@@ -127,6 +127,32 @@ MUTANTS = [
         "edits": [("animat_cl/morphology.py", "e0 = int(first[start])", "e0 = int(first[start] + deg[start] - 1)")],
         "catchers": ["tests/test_ring_walk.py::test_walk_starting_at_a_pinch_cell"],
     },
+    {
+        "name": "local-rule-smaller-nn",
+        "what": "the local spring rule measured against the smaller nearest-neighbour distance of the two cells",
+        "edits": [("animat_cl/morphology.py", "length <= b.spring_local * np.maximum(nn[edges[:, 0]], nn[edges[:, 1]])",
+                   "length <= b.spring_local * np.minimum(nn[edges[:, 0]], nn[edges[:, 1]])")],
+        "catchers": ["tests/test_morphology.py::test_local_rule_keeps_every_spring_of_a_compact_blob"],
+    },
+    {
+        "name": "cpg-cells-get-muscles",
+        "what": "outer springs of CPG cells become muscles (the paper keeps them passive)",
+        "edits": [("animat_cl/morphology.py", "mus = ~is_cpg[cell]", "mus = np.ones(len(cell), bool)")],
+        "catchers": ["tests/test_morphology.py::test_cpg_outside_cells_drive_nothing_and_muscles_pick_the_closest_cpg"],
+    },
+    {
+        "name": "muscle-reach-doubled",
+        "what": "muscles driven by a CPG up to twice the reach",
+        "edits": [("animat_cl/morphology.py", "ok = dist[q, near] <= reach", "ok = dist[q, near] <= 2 * reach")],
+        "catchers": ["tests/test_morphology.py::test_muscles_beyond_reach_are_passive"],
+    },
+    {
+        "name": "neuron-quarter-turn",
+        "what": "u drives the muscles on [0, pi/2) of the CPG's orientation instead of [0, pi)",
+        "edits": [("animat_cl/morphology.py", "muscle_neuron[spring_id[ok]] = (rel[ok] >= np.pi).astype(np.int64)",
+                   "muscle_neuron[spring_id[ok]] = (rel[ok] >= 0.5 * np.pi).astype(np.int64)")],
+        "catchers": ["tests/test_morphology.py::test_muscle_neurons_follow_the_cpg_orientation"],
+    },
     # the host side of evolution: development, the ES, the fitness table, the guard, the run file
     {
         "name": "eq3-window",
