@@ -21,6 +21,11 @@ median and than their best stored draw, and the same for the parents' own
 step sizes (``"own"``).  The parents' stored draws are the checkpoint's.
 
     python bench/step_size_probe.py RUN.h5 [--sigmas own,1e-4,1e-3,1e-2,5e-2] [--offspring 300] [--seed 0]
+                                    [--no-structural]
+
+``--no-structural`` sets the duplication, transposition and deletion rates
+to zero (the real-valued steps alone; paired among themselves, not with a
+probe that has them).
 
 Prints one JSON line per run and ``s``.
 """
@@ -50,8 +55,10 @@ def offspring_at(state: es.ESState, config, sigma, seed: int, n: int) -> es.Popu
     return es.ask(probe, config.replace(es={"lam": n, "mu": mu, "elitists": min(config.es.elitists, mu)}))
 
 
-def probe(path, sigmas, n: int, seed: int, evaluator=None) -> list[dict]:
+def probe(path, sigmas, n: int, seed: int, structural: bool = True, evaluator=None) -> list[dict]:
     config, _ = runfile.read_config(path)
+    if not structural:
+        config = config.replace(es={"p_dup": 0.0, "p_trans": 0.0, "p_del": 0.0})
     state = runfile.load_state(path)
     if state.parents is None:
         raise SystemExit(f"{path}: no checkpoint yet (generation 0 not done)")
@@ -67,6 +74,7 @@ def probe(path, sigmas, n: int, seed: int, evaluator=None) -> list[dict]:
         swum = d[np.isfinite(d)]
         rows.append({
             "bench": "step_size_probe", "run": str(path), "generation": state.generation, "sigma": s,
+            "structural": structural,
             "sigma_median": float(np.median(off.sigma)), "offspring": n, "swimmers": int(swum.size),
             "median": float(np.median(swum)) if swum.size else None,
             "p90": float(np.percentile(swum, 90)) if swum.size else None,
@@ -86,10 +94,11 @@ def main():
                     help="comma-separated step sizes; 'own': the parents' own")
     ap.add_argument("--offspring", type=int, default=300)
     ap.add_argument("--seed", type=int, default=0, help="seed of the probe's ask (the same for every step size)")
+    ap.add_argument("--no-structural", action="store_true", help="no duplication, transposition or deletion")
     args = ap.parse_args()
     sigmas = [s if s == "own" else float(s) for s in args.sigmas.split(",")]
     for path in args.runs:
-        for row in probe(path, sigmas, args.offspring, args.seed):
+        for row in probe(path, sigmas, args.offspring, args.seed, structural=not args.no_structural):
             print(json.dumps(row), flush=True)
 
 
