@@ -47,6 +47,7 @@ def test_every_listed_catcher_is_a_test_function():
     assert len(names) == len(mod.MUTANTS), "mutant names must be unique"
     for m in mod.MUTANTS:
         assert m["catchers"], f"mutant {m['name']} lists no catcher"
+        assert all(e[1] != e[2] for e in m["edits"]), f"mutant {m['name']} has an edit that changes nothing"
         for catcher in m["catchers"]:
             path, func = catcher.split("::")
             tree = ast.parse((ROOT / path).read_text())
