@@ -157,6 +157,10 @@ def _sweep(args) -> int:
     from . import sweep
 
     out = args.out or Path(args.spec).parent / Path(args.spec).stem
+    if args.status:  # read the run files, start nothing
+        runs = sweep.plan(sweep.load_spec(args.spec))
+        print(sweep.format_table(sweep.status_rows(runs, out)))
+        return 0
     failed = None
     try:
         rows = sweep.run_sweep(args.spec, out, scheduler=args.scheduler, workers=args.workers, device=args.device,
@@ -262,6 +266,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", help="folder of the run files (default: next to the spec, named after it)")
     p.add_argument("--device", help="OpenCL device of every run (default: each worker's PYOPENCL_CTX or PoCL)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--status", action="store_true",
+                   help="show where each run stands (generations, running or waiting, best) and exit; starts nothing")
     p.set_defaults(func=_sweep)
 
     cli_analyze.add_parser(sub)

@@ -125,6 +125,35 @@ def run_lock(path, wait: bool = False):
             _release(real, fd)
 
 
+def writer_pid(path) -> str | None:
+    """The process id (as its lock file gives it) of a writer holding ``path``'s lock, else None.
+
+    A probe: a shared, non-blocking ``flock`` on the lock file, released at
+    once.  It never creates the lock file or its folder and never waits.
+    """
+    try:
+        import fcntl
+    except ImportError:
+        return None
+    lp = lock_path(path)
+    try:
+        fd = os.open(lp, os.O_RDONLY)
+    except OSError:  # no lock file: nobody writes it
+        return None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except BlockingIOError:
+        try:
+            return os.read(fd, 32).decode(errors="replace").strip() or "?"
+        except OSError:
+            return "?"
+    except OSError:  # flock unsupported here: unknown, say nobody
+        return None
+    finally:
+        os.close(fd)  # closing releases the probe's own lock
+    return None
+
+
 def _acquire(real: Path, wait: bool, shown) -> int | None:
     try:
         import fcntl

@@ -400,3 +400,47 @@ def test_package_imports_without_dask(tmp_path):
             "print(len(s.plan(s.load_spec({'seeds': [1, 2], 'grid': {'es.lam': [300, 1000]}}))))\n")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and r.stdout.strip() == "4", r.stderr
+
+
+@needs_device
+def test_status_reads_where_each_run_stands_and_starts_nothing(tmp_path, capsys, monkeypatch):
+    from animat_cl import Evaluator, __version__, filesafe
+    from animat_cl.evolution import evolve, run_generations
+
+    spec = write_spec(tmp_path)
+    runs = sweep.plan(sweep.load_spec(spec))
+    out = tmp_path / "sweep"
+    out.mkdir()
+    evolve(out / runs[0].filename, runs[0].config, runs[0].seed)              # finished
+    for run in runs[1:3]:                                                       # one generation of three
+        runfile.create(out / run.filename, run.config, run.seed, "test", __version__)
+        run_generations(out / run.filename, run.config, Evaluator(run.config), until=1)
+    def stop(generation, row):  # as a killed sweep: the generation is on disk, the robust figure not redone
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_generations(out / runs[1].filename, runs[1].config, Evaluator(runs[1].config), until=2, on_generation=stop)
+    assert runfile.read_info(out / runs[1].filename).robust["generation"] == 0  # stale: of generation 0 of 2
+    monkeypatch.setitem(sys.modules, "distributed", None)  # --status needs no Dask and starts no cluster
+    with filesafe.run_lock(out / runs[2].filename):                             # a writer holds this one
+        rows = sweep.status_rows(runs, out)
+        assert main(["sweep", str(spec), "--status"]) == 0
+    table = capsys.readouterr().out
+    assert [r["state"] for r in rows] == ["done", "waiting", f"running (pid {os.getpid()})", "not started"]
+    assert [(r["generations"], r["of"]) for r in rows] == [(3, 3), (2, 3), (1, 3), (0, 3)]
+    assert rows[0]["robust_mean"] == runfile.read_info(out / runs[0].filename).robust["mean"]
+    assert rows[2]["robust_mean"] == runfile.read_info(out / runs[2].filename).robust["mean"]  # of its last
+    assert math.isnan(rows[1]["robust_mean"])                                   # a stale figure is not shown
+    assert math.isnan(rows[3]["best_distance"]) and math.isnan(rows[3]["robust_mean"])
+    for r in rows:
+        assert r["run"] in table and r["state"] in table
+    assert not (out / runs[3].filename).exists() and not (out / filesafe.LOCKS).exists()
+    assert filesafe.writer_pid(out / runs[2].filename) is None                 # released: nobody writes it now
+
+
+def test_status_of_a_sweep_never_run_lists_every_run_as_not_started(tmp_path, capsys):
+    spec = write_spec(tmp_path)
+    assert main(["sweep", str(spec), "--status"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert sum("not started" in line for line in lines) == len(NAMES)
+    assert not (tmp_path / "sweep").exists()

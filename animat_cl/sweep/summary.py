@@ -33,6 +33,41 @@ def run_row(path, run: Run) -> dict:
             "seconds": math.fsum(float(x) for x in h["seconds_total"])}
 
 
+def status_rows(runs: list[Run], out_dir) -> list[dict]:
+    """Where each planned run stands, from its file alone (``animat-cl sweep --status``; starts nothing).
+
+    Per run: its file name, grid values and seed, ``generations`` done of
+    ``of``, ``state`` (``done``, ``running (pid N)``: a writer holds its lock,
+    ``waiting``: unfinished and not being written, ``not started``: no file
+    yet), the last best's stored distance, its robust mean and sd where the
+    run stored them for that generation (at the end of each evolve, resume
+    or sweep task), and the hours of wall time so far.
+    """
+    from .. import filesafe, runfile
+
+    out = []
+    for run in runs:
+        path = Path(out_dir) / run.filename
+        total = run.config.es.generations
+        row = {"run": run.filename, **dict(run.values), "seed": run.seed, "generations": 0, "of": total,
+               "state": "not started", "best_distance": math.nan, "robust_mean": math.nan, "robust_sd": math.nan,
+               "hours": 0.0}
+        if path.exists():
+            info = runfile.read_info(path)
+            done, r = info.generations_done, info.robust
+            row.update(generations=done, state="done" if done >= total else "waiting",
+                       hours=math.fsum(float(x) for x in info.history["seconds_total"]) / 3600.0)
+            if done:
+                row["best_distance"] = float(info.history["best_distance"][done - 1])
+            if r is not None and r["generation"] == done - 1:
+                row.update(robust_mean=r["mean"], robust_sd=r["sd"])
+        pid = filesafe.writer_pid(path)
+        if pid is not None:
+            row["state"] = f"running (pid {pid})"
+        out.append(row)
+    return out
+
+
 def point_rows(rows: list[dict], keys) -> list[dict]:
     """Per grid point: seeds, how many best parents swam, mean and std (ddof 1) of the last best distance
     and of the runs' robust means (the final best's many-seed mean, runfile.ROBUST_ATTRS)."""
