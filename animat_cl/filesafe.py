@@ -129,7 +129,9 @@ def writer_pid(path) -> str | None:
     """The process id (as its lock file gives it) of a writer holding ``path``'s lock, else None.
 
     A probe: a shared, non-blocking ``flock`` on the lock file, released at
-    once.  It never creates the lock file or its folder and never waits.
+    once.  It never creates the lock file or its folder and never waits; a
+    writer starting (``wait=False``) in the same microseconds would be
+    refused as if another writer held the file, and can simply be started again.
     """
     try:
         import fcntl
