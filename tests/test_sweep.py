@@ -432,6 +432,9 @@ def test_status_reads_where_each_run_stands_and_starts_nothing(tmp_path, capsys,
     assert rows[2]["robust_mean"] == runfile.read_info(out / runs[2].filename).robust["mean"]  # of its last
     assert math.isnan(rows[1]["robust_mean"])                                   # a stale figure is not shown
     assert math.isnan(rows[3]["best_distance"]) and math.isnan(rows[3]["robust_mean"])
+    for r, run in zip(rows[:3], runs):
+        t = runfile.read_info(out / run.filename).history["seconds_total"]
+        assert r["recent_s"] == float(np.median(t)) and r["hours_left"] == r["recent_s"] * (3 - len(t)) / 3600
     for r in rows:
         assert r["run"] in table and r["state"] in table
     assert not (out / runs[3].filename).exists() and not (out / filesafe.LOCKS).exists()

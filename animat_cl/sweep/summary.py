@@ -6,11 +6,13 @@ import csv
 import io
 import math
 import os
+import statistics
 from pathlib import Path
 
 from .spec import Run, _fmt_value
 
 SUMMARY = "summary.csv"
+RECENT = 50  # generations of a run's recent pace (--status)
 POINTS = "summary-points.csv"
 
 
@@ -41,7 +43,9 @@ def status_rows(runs: list[Run], out_dir) -> list[dict]:
     ``waiting``: unfinished and not being written, ``not started``: no file
     yet), the last best's stored distance, its robust mean and sd where the
     run stored them for that generation (at the end of each evolve, resume
-    or sweep task), and the hours of wall time so far.
+    or sweep task), the hours of wall time so far, the median seconds of its
+    last ``RECENT`` generations and the hours its remaining generations
+    take at that pace (on the machine and beside the runs it had then).
     """
     from .. import filesafe, runfile
 
@@ -51,12 +55,16 @@ def status_rows(runs: list[Run], out_dir) -> list[dict]:
         total = run.config.es.generations
         row = {"run": run.filename, **dict(run.values), "seed": run.seed, "generations": 0, "of": total,
                "state": "not started", "best_distance": math.nan, "robust_mean": math.nan, "robust_sd": math.nan,
-               "hours": 0.0}
+               "hours": 0.0, "recent_s": math.nan, "hours_left": math.nan}
         if path.exists():
             info = runfile.read_info(path)
             done, r = info.generations_done, info.robust
+            seconds = [float(x) for x in info.history["seconds_total"]]
             row.update(generations=done, state="done" if done >= total else "waiting",
-                       hours=math.fsum(float(x) for x in info.history["seconds_total"]) / 3600.0)
+                       hours=math.fsum(seconds) / 3600.0)
+            if seconds:
+                row["recent_s"] = statistics.median(seconds[-RECENT:])
+                row["hours_left"] = row["recent_s"] * max(total - done, 0) / 3600.0
             if done:
                 row["best_distance"] = float(info.history["best_distance"][done - 1])
             if r is not None and r["generation"] == done - 1:
