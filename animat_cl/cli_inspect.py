@@ -17,6 +17,7 @@ import numpy as np
 from .errors import UserError
 
 MAX_REPLAY_SEEDS = 100_000
+EXIT_DIFFERENT = 1  # replay: the recomputed distance is not the stored one (as cmp and diff say 1)
 
 
 def num(x) -> str:
@@ -93,13 +94,14 @@ def replay(args) -> int:
         r = rp.robust(args.run, gen, args.seeds, evaluator=evaluator)
         out.update({"seeds": [int(x) for x in r.seeds], "distances": floats(r.distances),
                     **{k: floats([getattr(r, k)])[0] for k in ("mean", "sd", "min", "max")}})
+    status = 0 if same else EXIT_DIFFERENT
     if args.json:
         print(json.dumps(out))
-        return 0
+        return status
     print(f"generation {gen}: case {ind.case}, stored distance {num(stored)}, recomputed {num(recomputed)}"
           f" ({'identical' if same else 'DIFFERENT'})")
     if args.seeds:
         swum = int(np.isfinite(r.distances).sum())
         print(f"{args.seeds} fresh eval seeds ({swum} swam): mean {num(r.mean)}, sd {num(r.sd)}, "
               f"min {num(r.min)}, max {num(r.max)}")
-    return 0
+    return status

@@ -191,6 +191,20 @@ def test_replay_reproduces_the_stored_distance_exactly(cli_run, which):
     assert out["case"] in ("swim", "swim_cpg_unconnected")
 
 
+
+@needs_device
+def test_replay_that_does_not_reproduce_says_different_and_exits_1(cli_run, capsys, monkeypatch):
+    from animat_cl import replay as rp
+
+    run, _ = cli_run
+    swim = rp.swim_distance
+    monkeypatch.setattr(rp, "swim_distance", lambda ind, ev: swim(ind, ev) * (1 + 1e-12))  # one part in 1e12
+    assert main(["replay", str(run), "--json"]) == 1
+    out = json.loads(capsys.readouterr().out)
+    assert out["identical"] is False and out["recomputed_distance"] != out["stored_distance"]
+    assert main(["replay", str(run)]) == 1
+    assert "DIFFERENT" in capsys.readouterr().out
+
 @needs_device
 def test_replay_seeds_is_repeatable_and_its_mean_is_the_mean_of_its_distances(cli_run, capsys):
     run, _ = cli_run
