@@ -158,9 +158,11 @@ def _sweep(args) -> int:
 
     out = args.out or Path(args.spec).parent / Path(args.spec).stem
     if args.status:  # read the run files, start nothing
-        runs = sweep.plan(sweep.load_spec(args.spec))
-        print(sweep.format_table(sweep.status_rows(runs, out)))
-        return 0
+        runs, problems = sweep.plan(sweep.load_spec(args.spec)), []
+        print(sweep.format_table(sweep.status_rows(runs, out, problems)))
+        for msg in problems:
+            print(f"animat-cl: {msg}", file=sys.stderr)
+        return 1 if problems else 0
     failed = None
     try:
         rows = sweep.run_sweep(args.spec, out, scheduler=args.scheduler, workers=args.workers, device=args.device,

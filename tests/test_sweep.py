@@ -447,3 +447,24 @@ def test_status_of_a_sweep_never_run_lists_every_run_as_not_started(tmp_path, ca
     lines = capsys.readouterr().out.splitlines()
     assert sum("not started" in line for line in lines) == len(NAMES)
     assert not (tmp_path / "sweep").exists()
+
+
+@needs_device
+def test_status_shows_an_unreadable_run_and_the_others(tmp_path, capsys):
+    from animat_cl.evolution import evolve
+
+    spec = write_spec(tmp_path)
+    runs = sweep.plan(sweep.load_spec(spec))
+    out = tmp_path / "sweep"
+    out.mkdir()
+    evolve(out / runs[0].filename, runs[0].config, runs[0].seed)
+    data = (out / runs[0].filename).read_bytes()
+    (out / runs[1].filename).write_bytes(data[: len(data) // 2])              # a truncated copy
+    assert main(["sweep", str(spec), "--status"]) == 1
+    captured = capsys.readouterr()
+    states = {line.split()[0]: line for line in captured.out.splitlines()[2:]}
+    assert "done" in states[runs[0].filename] and "unreadable" in states[runs[1].filename]
+    assert "not started" in states[runs[2].filename]
+    err = captured.err.strip().splitlines()
+    assert len(err) == 1 and runs[1].filename in err[0]
+    assert (out / runs[1].filename).read_bytes() == data[: len(data) // 2]    # left as it was

@@ -35,7 +35,7 @@ def run_row(path, run: Run) -> dict:
             "seconds": math.fsum(float(x) for x in h["seconds_total"])}
 
 
-def status_rows(runs: list[Run], out_dir) -> list[dict]:
+def status_rows(runs: list[Run], out_dir, problems: list | None = None) -> list[dict]:
     """Where each planned run stands, from its file alone (``animat-cl sweep --status``; starts nothing).
 
     Per run: its file name, grid values and seed, ``generations`` done of
@@ -46,6 +46,8 @@ def status_rows(runs: list[Run], out_dir) -> list[dict]:
     or sweep task), the hours of wall time so far, the median seconds of its
     last ``RECENT`` generations and the hours its remaining generations
     take at that pace (on the machine and beside the runs it had then).
+    A file that cannot be read is ``unreadable``, and its one-line reason
+    goes to ``problems`` (a list, when given); the other runs are still shown.
     """
     from .. import filesafe, runfile
 
@@ -56,8 +58,13 @@ def status_rows(runs: list[Run], out_dir) -> list[dict]:
         row = {"run": run.filename, **dict(run.values), "seed": run.seed, "generations": 0, "of": total,
                "state": "not started", "best_distance": math.nan, "robust_mean": math.nan, "robust_sd": math.nan,
                "hours": 0.0, "recent_s": math.nan, "hours_left": math.nan}
-        if path.exists():
-            info = runfile.read_info(path)
+        try:
+            info = runfile.read_info(path) if path.exists() else None
+        except runfile.RunFileError as e:
+            info, row["state"] = None, "unreadable"
+            if problems is not None:
+                problems.append(str(e))
+        if info is not None:
             done, r = info.generations_done, info.robust
             seconds = [float(x) for x in info.history["seconds_total"]]
             row.update(generations=done, state="done" if done >= total else "waiting",
