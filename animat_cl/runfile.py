@@ -359,6 +359,19 @@ def load_state(path) -> ESState:
             raise RunFileError(f"run file {path}: checkpoint unreadable ({_one_line(e)})") from None
 
 
+def read_rows(path) -> dict:
+    """Every offspring of every generation done: ``GEN_ROWS`` as (G, lambda) arrays, and ``BEST`` as
+    ``best_<name>`` (G,) arrays of each generation's best parent.  ``case`` holds codes into ``CASES``."""
+    with _open(path) as f:
+        done = _checked(f, path)[1]
+        try:
+            out = {name: f["generations"][name][:done] for name, _, _ in GEN_ROWS}
+            out.update({f"best_{name}": f["best"][name][:done] for name in BEST})
+            return out
+        except READ_ERRORS as e:
+            raise RunFileError(f"run file {path} is incomplete or corrupt: {_one_line(e)}") from None
+
+
 def read_best(path, generation: int) -> tuple[Genome, int, float, float]:
     """(genome, eval seed, fitness, distance) of the best individual of ``generation``."""
     with _open(path) as f:

@@ -31,7 +31,6 @@ import json
 import os
 import platform
 
-import h5py
 import numpy as np
 
 from convergence import swimmable  # bench/convergence.py, beside this script
@@ -67,11 +66,9 @@ def study(path, every, upto, tol, block=10) -> dict:
     bests = [(f"best{g}", *runfile.read_best(path, g)[:2]) for g in gens]
     state = runfile.load_state(path)
     parents = [(f"parent{i}", g, s) for i, (g, s) in enumerate(zip(state.parents.genomes, state.parents.seed))]
-    with h5py.File(path, "r") as f:
-        cells = f["generations/n_cells"][: last + 1]
-        case = f["generations/case"][: last + 1]
-        best_cells = f["best/n_cells"][: last + 1]
-        best_dist = f["generations/best_distance"][: last + 1]
+    rows = runfile.read_rows(path)
+    cells, case, best_cells = rows["n_cells"][: last + 1], rows["case"][: last + 1], rows["best_n_cells"][: last + 1]
+    best_dist = runfile.read_info(path).history["best_distance"][: last + 1]
     swum = np.isin(case, [CASES.index(c) for c in SWIM_CASES])
     blocks = {f"{a}-{min(a + block, last + 1) - 1}": {
         "unconverged_per_generation": round(float((case[a: a + block] == CASES.index(UNCONVERGED)).sum(1).mean()), 1),
