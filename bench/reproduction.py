@@ -4,7 +4,10 @@ Per run: generations done, the stored best distance of the last generation,
 its 30-seed mean ± sd (the run's stored robust figure when it has one for
 that generation, else ``replay.robust``), the first generation whose stored
 best is elongated (length / width > 3 along its principal axes and at least
-two cells across, ``analysis.shape``), that last best's cells and CPGs, its
+two cells across, ``analysis.shape``; of the bests of every ``--every``-th
+generation and the last), the share of those bests that are elongated and
+the generation since which all of them are (``elongated_since``; None when
+the last is not), that last best's cells and CPGs, its
 rear flare and whether that makes a tail-fin-like triangle (``tailfin``:
 the end that trails in its recorded swim), and the seconds per generation
 (the mean over the run, and the median of its last ``RECENT``).
@@ -34,15 +37,24 @@ RECENT = 50  # generations of the recent pace
 ELONGATED = 3.0                   # length / width above this, and two or more cells across
 
 
-def first_elongated(path, config, done: int, every: int):
-    for g in range(0, done, every):
+def elongation(path, config, done: int, every: int) -> dict:
+    """The bests of generations 0, every, 2 every, ... (and the last): the first elongated one (generation,
+    aspect), the share of them elongated, and the generation from which every one is (None: the last is not)."""
+    gens = sorted(set(range(0, done, every)) | {done - 1})
+    flags, first = [], (None, None)
+    for g in gens:
         ind = load_individual(path, config, g)
-        if ind.body is None:
-            continue
-        s = shape(ind.body, config.body.rest_normal)
-        if s.aspect > ELONGATED and s.cells_across >= 2:
-            return g, s
-    return None, None
+        s = shape(ind.body, config.body.rest_normal) if ind.body is not None else None
+        flags.append(s is not None and s.aspect > ELONGATED and s.cells_across >= 2)
+        if flags[-1] and first[0] is None:
+            first = (g, round(s.aspect, 2))
+    since = None
+    for g, ok in zip(reversed(gens), reversed(flags)):
+        if not ok:
+            break
+        since = g
+    return {"first_elongated_generation": first[0], "first_elongated_aspect": first[1],
+            "elongated_share": round(sum(flags) / len(flags), 3), "elongated_since": since}
 
 
 def row(path, n_seeds: int, every: int) -> dict:
@@ -52,14 +64,13 @@ def row(path, n_seeds: int, every: int) -> dict:
     ind = load_individual(path, config, last)
     evaluator = Evaluator(config)
     mean, sd, seeds = last_robust(path, n_seeds, evaluator)
-    g_el, s_el = first_elongated(path, config, done, every)
+    el = elongation(path, config, done, every)
     s = shape(ind.body, config.body.rest_normal) if ind.body is not None else None
     flare = rear_flare_of(ind, config, evaluator)
     return {"bench": "reproduction", "run": str(path), "seed": info.seed, "generations_done": done,
             "stored_best_distance": float(info.history["best_distance"][last]),
             "robust_mean": mean, "robust_sd": sd, "robust_seeds": seeds,
-            "first_elongated_generation": g_el,
-            "first_elongated_aspect": round(s_el.aspect, 2) if s_el else None,
+            **el,
             "cells": ind.body.n_cells if ind.body is not None else None,
             "cpgs": ind.body.n_cpg if ind.body is not None else None,
             "last_aspect": round(s.aspect, 2) if s else None, "last_cells_across": s.cells_across if s else None,
@@ -83,14 +94,15 @@ def main():
         print(json.dumps(r), flush=True)
     if args.markdown:
         print("\n| run | paper: final best (gen 999) | ours: generations done | stored best | 30 seeds: mean ± sd "
-              "| first elongated (gen) | cells | CPGs | length / width | rear flare (tail fin) "
+              "| first elongated (gen; share of generations) | cells | CPGs | length / width | rear flare (tail fin) "
               f"| s per generation: mean (median of the last {RECENT}) |")
         print("|---|---|---|---|---|---|---|---|---|---|---|")
         for r in rows:
             paper = PAPER.get(r["seed"], "—")  # a seed the paper has no run for
-            elongated = r["first_elongated_generation"]
+            first = r["first_elongated_generation"]
+            elongated = "—" if first is None else f"{first} ({100 * r['elongated_share']:.0f} %)"
             print(f"| seed {r['seed']} | {paper} | {r['generations_done']} | {r['stored_best_distance']:.2f} | "
-                  f"{r['robust_mean']:.2f} ± {r['robust_sd']:.2f} | {'—' if elongated is None else elongated} | "
+                  f"{r['robust_mean']:.2f} ± {r['robust_sd']:.2f} | {elongated} | "
                   f"{r['cells']} | {r['cpgs']} | {r['last_aspect']} | {r['rear_flare']} "
                   f"({'yes' if r['tail_fin'] else 'no'}) | {r['seconds_per_generation']:.1f} "
                   f"({r['seconds_per_generation_recent_median']:.1f}) |")
