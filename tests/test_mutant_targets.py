@@ -21,11 +21,14 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def load_mutants():
-    if str(ROOT / "bench") not in sys.path:
-        sys.path.insert(0, str(ROOT / "bench"))  # as when run as a script: mutant_list.py beside it
-    spec = importlib.util.spec_from_file_location("bench_mutants", ROOT / "bench" / "mutants.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    bench = str(ROOT / "bench")
+    sys.path.insert(0, bench)  # as when run as a script: mutant_list.py beside it
+    try:
+        spec = importlib.util.spec_from_file_location("bench_mutants", ROOT / "bench" / "mutants.py")
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+    finally:
+        sys.path.remove(bench)  # bench/ has generation.py, swim.py, ...: keep them out of other tests' imports
     return mod
 
 
