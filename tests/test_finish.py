@@ -48,6 +48,8 @@ def test_finish_makes_the_figures_the_analysis_and_the_table(runs, tmp_path):
     for name in ("fitness.png", "morphology.png", "swimming.png", "cpg.png", "swim.gif",
                  "analysis/knockout.csv", "analysis/knockout.png", "analysis/path.png"):
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
+    assert r.stdout.count("(identical)") == 2  # every run replays to its stored distance first
+    assert (out / "table.md").read_text().startswith("| run |")
     means = [last_robust(p)[0] for p in runs]
     best = runs[means.index(max(means))]
     assert f"{best.name}: 3 generations, 30-seed mean {max(means):.2f}  <- best" in r.stdout

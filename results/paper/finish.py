@@ -6,13 +6,16 @@
    finished its ``es.generations``; ``--allow-partial`` goes on with
    unfinished runs (to try this script; the figures are then of the runs as
    they stand).
-2. Picks the best run: the largest 30-seed mean distance of its last best
+2. ``animat-cl replay RUN`` of every run: its last best must swim its
+   stored distance bit for bit (exit code 1 otherwise, and this script stops).
+3. Picks the best run: the largest 30-seed mean distance of its last best
    (the robust figure a finished run stores; otherwise ``replay.robust``).
-3. ``animat-cl plot BEST OTHERS... --out OUT --generations 90,200,500,999``:
+4. ``animat-cl plot BEST OTHERS... --out OUT --generations 90,200,500,999``:
    Fig. 5 with all four fitness curves, and Figs. 6-8, 10, 11 and the
    animation of the best run.
-4. ``animat-cl analyze BEST --out OUT/analysis``.
-5. Prints the table of docs/reproduction.md (``bench/reproduction.py --markdown``).
+5. ``animat-cl analyze BEST --out OUT/analysis``.
+6. Prints the table of docs/reproduction.md (``bench/reproduction.py --markdown``)
+   and writes it to OUT/table.md.
 """
 
 from __future__ import annotations
@@ -54,6 +57,9 @@ def main() -> int:
         print("unfinished: " + ", ".join(short) + f"; resume with `animat-cl sweep {HERE / 'paper.toml'}`",
               file=sys.stderr)
         return 2
+    cli = [sys.executable, "-m", "animat_cl.cli"]
+    for p in runs:
+        run(cli + ["replay", str(p)])  # exits 1 (CalledProcessError) when a run does not reproduce
     means = {p: last_robust(p)[0] for p in runs}
     best = max(runs, key=lambda p: means[p])
     for p in runs:
@@ -61,12 +67,16 @@ def main() -> int:
               + ("  <- best" if p == best else ""), flush=True)
     done = infos[best].generations_done
     gens = sorted({min(g, done - 1) for g in PAPER_GENERATIONS})
-    cli = [sys.executable, "-m", "animat_cl.cli"]
     out = Path(args.out)
     run(cli + ["plot", str(best), *[str(p) for p in runs if p != best], "--out", str(out),
                "--generations", ",".join(map(str, gens))])
     run(cli + ["analyze", str(best), "--out", str(out / "analysis")])
-    run([sys.executable, str(ROOT / "bench" / "reproduction.py"), *map(str, runs), "--every", "5", "--markdown"])
+    table = subprocess.run([sys.executable, str(ROOT / "bench" / "reproduction.py"), *map(str, runs),
+                            "--every", "5", "--markdown"], check=True, capture_output=True, text=True).stdout
+    print(table, end="")
+    md = table[table.index("| run |"):] if "| run |" in table else table
+    (out / "table.md").write_text(md)
+    print(f"table: {out / 'table.md'}")
     return 0
 
 
