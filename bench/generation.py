@@ -47,7 +47,7 @@ except ImportError:  # older commits: it lived in morphology
 # bodies swum: their case is a swimmable one or "diverged" (named here for commits before SWUM_CASES)
 SWUM_CASES = getattr(fitness, "SWUM_CASES", ("swim", "swim_cpg_unconnected", "diverged"))
 
-REFERENCE = Path(__file__).resolve().parent.parent / "results" / "run-seed1.h5"
+REFERENCE = Path(__file__).resolve().parent.parent / "tests" / "data" / "legacy-run-seed1.h5"
 SPLIT = {"springs": "-DBENCH_NO_SPRINGS", "drag": "-DBENCH_NO_DRAG", "coupling": "-DBENCH_NO_COUPLING"}
 
 

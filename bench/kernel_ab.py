@@ -29,7 +29,7 @@ import numpy as np
 from animat_cl import Config, Evaluator, es, runfile
 from generation import bodies_of  # bench/generation.py, beside this script
 
-REFERENCE = Path(__file__).resolve().parent.parent / "results" / "run-seed1.h5"
+REFERENCE = Path(__file__).resolve().parent.parent / "tests" / "data" / "legacy-run-seed1.h5"
 
 
 def built(config, kernels: Path, device) -> Evaluator:

@@ -223,7 +223,7 @@ def test_sample_generations():
 # ------------------------------------------------------------------ the command
 
 TINY = {"es": {"mu": 4, "lam": 8, "generations": 3}, "swim": {"t_sim": 8.0}, "dev": {"steps": 7}}
-REFERENCE_RUN = Path(__file__).resolve().parent.parent / "results" / "run-seed1.h5"
+REFERENCE_RUN = Path(__file__).resolve().parent / "data" / "legacy-run-seed1.h5"
 
 
 @pytest.fixture(scope="module")

@@ -434,7 +434,7 @@ def test_last_robust_reads_the_stored_figure_and_computes_it_for_a_run_without_o
     run, _ = cli_run
     stored = runfile.read_info(run).robust  # written at the run's end, generation 2
     assert last_robust(run) == (stored["mean"], stored["sd"], stored["seeds"])
-    old = Path(__file__).resolve().parent.parent / "results" / "run-seed1.h5"  # made before runs stored one
+    old = Path(__file__).resolve().parent / "data" / "legacy-run-seed1.h5"  # made before runs stored one
     info = runfile.read_info(old)
     assert info.robust is None
     rb = robust(old, info.generations_done - 1, 5)

@@ -345,7 +345,7 @@ def test_a_file_without_checksums_still_reads_and_resumes(tmp_path, make_evaluat
 
 
 def test_the_reference_run_without_checksums_reads(capsys):
-    ref = os.path.join(os.path.dirname(__file__), "..", "results", "run-seed1.h5")
+    ref = os.path.join(os.path.dirname(__file__), "data", "legacy-run-seed1.h5")
     if not os.path.exists(ref):
         pytest.skip("no reference run file")
     info = runfile.read_info(ref)

@@ -578,7 +578,7 @@ def test_file_size_grows_with_the_history_only(tmp_path, make_evaluator):
 
 # ------------------------------------------------------------- old run files
 
-REFERENCE_RUN = Path(__file__).resolve().parent.parent / "results" / "run-seed1.h5"
+REFERENCE_RUN = Path(__file__).resolve().parent / "data" / "legacy-run-seed1.h5"
 
 
 def _strip_new_fields(path):

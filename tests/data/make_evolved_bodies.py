@@ -1,12 +1,13 @@
 """Regenerate tests/data/evolved_bodies.npz: evolved bodies for the kernel-vs-reference tests.
 
-The bodies come from the committed reference run (results/run-seed1.h5, seed
-1, 433 generations): some parents of its checkpoint and the stored best of
-generation 0, each developed and built with the default config of the
-commit that made the file (``develop`` + ``build_body`` with the stored eval
-seed).  They are stored as plain arrays, so the tests neither need the run
-file (which may be retired) nor change when the body-building rules do:
-whatever the model, the kernel and the numpy reference must agree on them.
+The bodies come from the legacy reference run (tests/data/legacy-run-seed1.h5,
+old model, seed 1, 433 generations; results/run-seed1.h5 until a0fc996):
+some parents of its checkpoint and the stored best of generation 0, each
+developed and built with the default config of the commit that made the
+file (``develop`` + ``build_body`` with the stored eval seed).  They are
+stored as plain arrays, so the tests neither need the run file nor change
+when the body-building rules do: whatever the model, the kernel and the
+numpy reference must agree on them.
 
     python tests/data/make_evolved_bodies.py [RUN.h5]
 
@@ -59,4 +60,4 @@ def main(path: str) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1] if len(sys.argv) > 1 else str(HERE.parents[1] / "results" / "run-seed1.h5"))
+    main(sys.argv[1] if len(sys.argv) > 1 else str(HERE / "legacy-run-seed1.h5"))
