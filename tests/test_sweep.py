@@ -115,7 +115,7 @@ def test_sweep_makes_complete_runs_and_a_summary_matching_info(reference, capsys
     csv_rows = read_csv(out / sweep.SUMMARY)
     assert [r["run"] for r in csv_rows] == [r["run"] for r in rows]
     assert list(csv_rows[0]) == ["run", "dev.steps", "seed", "generations", "best_distance", "best_fitness",
-                                 "robust_mean", "robust_sd", "robust_seeds", "seconds"]
+                                 "robust_mean", "robust_sd", "robust_seeds", "robust_generation", "seconds"]
     for row, crow in zip(rows, csv_rows):
         info = info_json(out / row["run"], capsys)
         assert info["generations_done"] == 3 == row["generations"] == int(crow["generations"])
@@ -129,6 +129,7 @@ def test_sweep_makes_complete_runs_and_a_summary_matching_info(reference, capsys
         assert row["seconds"] == float(crow["seconds"]) == math.fsum(info["seconds_total"])
         # the robust figure of the final best, as info --json has it
         assert info["robust_seeds"] == row["robust_seeds"] == int(crow["robust_seeds"]) == 30
+        assert info["robust_generation"] == row["robust_generation"] == int(crow["robust_generation"]) == 2
         for key in ("robust_mean", "robust_sd"):
             want = info[key]
             for value in (row[key], float(crow[key])):
@@ -214,7 +215,7 @@ def test_cli_sweep_on_its_own_local_cluster(tmp_path, capsys):
     assert "Traceback" not in captured.err and "1/1" in captured.err  # the progress bar
     lines = captured.out.splitlines()
     assert lines[0].split() == ["run", "seed", "generations", "best_distance", "best_fitness", "robust_mean", "robust_sd",
-                                "robust_seeds", "seconds"]
+                                "robust_seeds", "robust_generation", "seconds"]
     assert lines[2].split()[:3] == ["seed7.h5", "7", "3"]
     assert runfile.read_info(tmp_path / "runs" / "seed7.h5").generations_done == 3
     assert lines[-1] == f"summary: {tmp_path / 'runs' / sweep.SUMMARY}, {tmp_path / 'runs' / sweep.POINTS}"
@@ -431,6 +432,8 @@ def test_status_reads_where_each_run_stands_and_starts_nothing(tmp_path, capsys,
     assert rows[0]["robust_mean"] == runfile.read_info(out / runs[0].filename).robust["mean"]
     assert rows[2]["robust_mean"] == runfile.read_info(out / runs[2].filename).robust["mean"]  # of its last
     assert math.isnan(rows[1]["robust_mean"])                                   # a stale figure is not shown
+    stale = sweep.run_row(out / runs[1].filename, runs[1])                      # the summary shows it, and of when
+    assert stale["robust_generation"] == 0 and stale["generations"] == 2 and not math.isnan(stale["robust_mean"])
     assert math.isnan(rows[3]["best_distance"]) and math.isnan(rows[3]["robust_mean"])
     for r, run in zip(rows[:3], runs):
         t = runfile.read_info(out / run.filename).history["seconds_total"]

@@ -16,23 +16,32 @@ RECENT = 50  # generations of a run's recent pace (--status)
 POINTS = "summary-points.csv"
 
 
+def _from_file(info) -> dict:
+    """What both summaries read from a run's info: generations done, the last best's stored distance
+    and fitness, the robust figures with the generation they are of, and the seconds of every generation."""
+    h, done = info.history, info.generations_done
+    r = info.robust or {"mean": math.nan, "sd": math.nan, "seeds": 0, "generation": -1}
+    last = (lambda name: float(h[name][done - 1]) if done else math.nan)
+    return {"generations": done, "best_distance": last("best_distance"), "best_fitness": last("best_fitness"),
+            "robust_mean": r["mean"], "robust_sd": r["sd"], "robust_seeds": r["seeds"],
+            "robust_generation": r["generation"], "seconds": [float(x) for x in h["seconds_total"]]}
+
+
 def run_row(path, run: Run) -> dict:
-    """The summary row of one run, from its run file (the numbers of ``animat-cl info --json``)."""
+    """The summary row of one run, from its run file (the numbers of ``animat-cl info --json``).
+
+    ``robust_generation`` is the generation whose best the robust figures are of (-1: none stored);
+    it is the last one when the run's last evolve, resume or sweep task ended normally.
+    """
     from .. import runfile
 
     row = {"run": run.filename, **dict(run.values), "seed": run.seed}
     if not Path(path).exists():
         return {**row, "generations": 0, "best_distance": math.nan, "best_fitness": math.nan,
-                "robust_mean": math.nan, "robust_sd": math.nan, "robust_seeds": 0, "seconds": 0.0}
-    info = runfile.read_info(path)
-    h = info.history
-    last = info.generations_done - 1
-    r = info.robust or {"mean": math.nan, "sd": math.nan, "seeds": 0}
-    return {**row, "generations": info.generations_done,
-            "best_distance": float(h["best_distance"][last]) if last >= 0 else math.nan,
-            "best_fitness": float(h["best_fitness"][last]) if last >= 0 else math.nan,
-            "robust_mean": r["mean"], "robust_sd": r["sd"], "robust_seeds": r["seeds"],
-            "seconds": math.fsum(float(x) for x in h["seconds_total"])}
+                "robust_mean": math.nan, "robust_sd": math.nan, "robust_seeds": 0, "robust_generation": -1,
+                "seconds": 0.0}
+    got = _from_file(runfile.read_info(path))
+    return {**row, **got, "seconds": math.fsum(got["seconds"])}
 
 
 def status_rows(runs: list[Run], out_dir, problems: list | None = None) -> list[dict]:
@@ -59,23 +68,20 @@ def status_rows(runs: list[Run], out_dir, problems: list | None = None) -> list[
                "state": "not started", "best_distance": math.nan, "robust_mean": math.nan, "robust_sd": math.nan,
                "hours": 0.0, "recent_s": math.nan, "hours_left": math.nan}
         try:
-            info = runfile.read_info(path) if path.exists() else None
+            got = _from_file(runfile.read_info(path)) if path.exists() else None
         except runfile.RunFileError as e:
-            info, row["state"] = None, "unreadable"
+            got, row["state"] = None, "unreadable"
             if problems is not None:
                 problems.append(str(e))
-        if info is not None:
-            done, r = info.generations_done, info.robust
-            seconds = [float(x) for x in info.history["seconds_total"]]
+        if got is not None:
+            done, seconds = got["generations"], got["seconds"]
             row.update(generations=done, state="done" if done >= total else "waiting",
-                       hours=math.fsum(seconds) / 3600.0)
+                       best_distance=got["best_distance"], hours=math.fsum(seconds) / 3600.0)
             if seconds:
                 row["recent_s"] = statistics.median(seconds[-RECENT:])
                 row["hours_left"] = row["recent_s"] * max(total - done, 0) / 3600.0
-            if done:
-                row["best_distance"] = float(info.history["best_distance"][done - 1])
-            if r is not None and r["generation"] == done - 1:
-                row.update(robust_mean=r["mean"], robust_sd=r["sd"])
+            if got["robust_generation"] == done - 1:
+                row.update(robust_mean=got["robust_mean"], robust_sd=got["robust_sd"])
         pid = filesafe.writer_pid(path)
         if pid is not None:
             row["state"] = f"running (pid {pid})"
