@@ -10,6 +10,7 @@ run under ``faulthandler.dump_traceback_later(..., exit=True)``.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import faulthandler
 import json
 import math
@@ -245,6 +246,40 @@ def test_extending_generations_is_allowed(tmp_path):
         sweep.check_existing(path, other)
     with pytest.raises(ValueError, match="seed: 1 vs 2"):
         sweep.check_existing(path, sweep.Run(run.name, run.values, 2, run.config))
+
+
+TINY_BASE = {"es": {"mu": 3, "lam": 6, "generations": 3}, "swim": {"t_sim": 4.0}, "dev": {"steps": 6}}
+
+
+def test_runs_start_most_generations_left_first():
+    runs = sweep.plan(sweep.load_spec({"base": TINY_BASE, "seeds": [5, 6], "grid": {"dev.steps": [6, 7]}}))
+    todo = [(runs[0], 2), (runs[1], 0), (runs[2], 1), (runs[3], 0)]  # of 3 generations each
+    assert [(r.name, d) for r, d in sweep.longest_first(todo)] == [
+        (runs[1].name, 0), (runs[3].name, 0), (runs[2].name, 1), (runs[0].name, 2)]  # ties: spec order
+    longer = dataclasses.replace(runs[0], config=runs[0].config.replace(es={"generations": 9}))  # 9 left beats 3 left
+    assert [r.name for r, _ in sweep.longest_first([(runs[1], 0), (longer, 0)])] == [longer.name, runs[1].name]
+
+
+@needs_device
+def test_a_resumed_sweep_starts_its_longest_run_first(tmp_path):
+    """One worker: the runs start in the order of generations left, not the spec's."""
+    from animat_cl import Evaluator, __version__
+    from animat_cl.evolution import run_generations
+
+    spec = {"base": TINY_BASE, "seeds": [5, 6, 7]}
+    runs = sweep.plan(sweep.load_spec(spec))
+    out = tmp_path / "sweep"
+    out.mkdir()
+    for run, done in zip(runs, (2, 0, 1)):
+        if done:
+            runfile.create(out / run.filename, run.config, run.seed, "test", __version__)
+            run_generations(out / run.filename, run.config, Evaluator(run.config), until=done)
+    events = []
+    with hang_guard(), local_client(workers=1) as client:
+        sweep.run_sweep(spec, out, client=client, on_progress=events.append)
+    started = [(e["run"], e["generations_done"]) for e in events if e["event"] == "start"]
+    assert started == [(runs[1].name, 0), (runs[2].name, 1), (runs[0].name, 2)]
+    assert all(runfile.read_info(out / r.filename).generations_done == 3 for r in runs)
 
 
 # ------------------------------------------------------- a worker killed

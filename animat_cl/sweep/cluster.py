@@ -190,6 +190,16 @@ def run_sweep(spec, out_dir=None, scheduler=None, workers=None, client=None, on_
     return rows
 
 
+def longest_first(todo: list) -> list:
+    """``todo`` (``[(Run, generations done)]``) in the order to start them: most generations left first.
+
+    A resumed sweep then does not end with its longest run alone on one worker
+    while the others idle (longest-processing-time-first scheduling); ties keep
+    the spec's order, so a fresh sweep starts its runs as the spec lists them.
+    """
+    return sorted(todo, key=lambda item: item[1] - item[0].config.es.generations)  # sorted() is stable
+
+
 def _run_on(client, distributed, todo, out_dir: Path, device, progress: Progress) -> list:
     """Submit the runs in ``todo`` and wait for them; returns ``[(name, error)]`` of the failed ones."""
     topic = f"animat-cl-sweep-{uuid.uuid4().hex[:12]}"
@@ -206,8 +216,9 @@ def _run_on(client, distributed, todo, out_dir: Path, device, progress: Progress
                 return
 
     try:
-        for run, _ in todo:
-            fut = client.submit(run_task, str(out_dir / run.filename), run, device, topic,
+        ordered = longest_first(todo)
+        for i, (run, _) in enumerate(ordered):  # a higher priority starts first
+            fut = client.submit(run_task, str(out_dir / run.filename), run, device, topic, priority=len(ordered) - i,
                                 key=f"animat-cl-{run.name}-{tag}", retries=RETRIES, pure=False)
             futures[fut.key] = (fut, run)
         ac = distributed.as_completed([f for f, _ in futures.values()])
