@@ -207,11 +207,34 @@ def test_rerunning_a_finished_sweep_does_no_work(reference, capsys, monkeypatch)
     assert (out / sweep.POINTS).read_bytes() == points
 
 
+def test_local_cluster_layout_shares_the_cores_among_the_runs_left():
+    assert sweep.local_layout(None, 4, 2) == (2, 1)   # one run per core
+    assert sweep.local_layout(None, 1, 2) == (1, 2)   # the last run gets both cores
+    assert sweep.local_layout(None, 3, 16) == (3, 5)
+    assert sweep.local_layout(4, 9, 16) == (4, 4)     # --workers 4
+    assert sweep.local_layout(3, 9, 2) == (3, 1)      # more workers than cores: one thread each
+    assert sweep.local_layout(None, 0, 2) == (1, 2)
+
+
 @needs_device
-def test_cli_sweep_on_its_own_local_cluster(tmp_path, capsys):
+def test_cli_sweep_on_its_own_local_cluster(tmp_path, capsys, monkeypatch):
+    distributed = pytest.importorskip("distributed")
+
+    made, real = [], distributed.LocalCluster
+
+    def spy(**kwargs):
+        made.append(kwargs)
+        return real(**kwargs)
+
+    monkeypatch.setattr(distributed, "LocalCluster", spy)
+    for var in ("POCL_MAX_PTHREAD_COUNT", "POCL_CPU_MAX_CU_NUM"):
+        monkeypatch.delenv(var, raising=False)
     spec = write_spec(tmp_path, 'base = "base.toml"\nseeds = [7]\n', name="one.toml")
     with hang_guard():
-        assert main(["sweep", str(spec), "--workers", "1", "--out", str(tmp_path / "runs")]) == 0
+        assert main(["sweep", str(spec), "--workers", "2", "--out", str(tmp_path / "runs")]) == 0
+    cores = str(sweep.default_workers())  # one run left: one worker, PoCL on every core
+    assert [(m["n_workers"], m["env"]) for m in made] == [
+        (1, {"POCL_MAX_PTHREAD_COUNT": cores, "POCL_CPU_MAX_CU_NUM": cores})]
     captured = capsys.readouterr()
     assert "Traceback" not in captured.err and "1/1" in captured.err  # the progress bar
     lines = captured.out.splitlines()
@@ -280,6 +303,23 @@ def test_a_resumed_sweep_starts_its_longest_run_first(tmp_path):
     started = [(e["run"], e["generations_done"]) for e in events if e["event"] == "start"]
     assert started == [(runs[1].name, 0), (runs[2].name, 1), (runs[0].name, 2)]
     assert all(runfile.read_info(out / r.filename).generations_done == 3 for r in runs)
+
+
+@needs_device
+def test_a_run_is_the_same_on_one_or_two_pocl_threads(tmp_path):
+    """The sweep's thread layout changes the pace only: each body is one work-item of its own."""
+    (tmp_path / "tiny.toml").write_text(BASE_TOML)
+    files = {}
+    for threads in ("1", "2"):
+        env = dict(os.environ, POCL_MAX_PTHREAD_COUNT=threads, POCL_CPU_MAX_CU_NUM=threads)
+        files[threads] = tmp_path / f"t{threads}.h5"
+        r = subprocess.run([sys.executable, "-m", "animat_cl.cli", "evolve", "--config", str(tmp_path / "tiny.toml"),
+                            "--seed", "5", "--out", str(files[threads]), "--quiet"], env=env, capture_output=True,
+                           text=True, timeout=HANG_LIMIT_S)
+        assert r.returncode == 0, r.stderr
+    one, two = (runfile.read_info(f).history for f in files.values())
+    for name in HISTORY:
+        assert same_floats(one[name], two[name]), name
 
 
 # ------------------------------------------------------- a worker killed

@@ -49,10 +49,23 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
-def _local_cluster(distributed, workers: int, dashboard_address=None):
-    # one task per process, and one PoCL thread per process: n workers on n cores
-    env = {var: os.environ.get(var, "1") for var in ("POCL_MAX_PTHREAD_COUNT", "POCL_CPU_MAX_CU_NUM")}
-    return distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+def local_layout(workers: int | None, runs: int, cores: int) -> tuple[int, int]:
+    """``(worker processes, PoCL threads each)`` of a local cluster for ``runs`` unfinished runs.
+
+    ``workers``: what the user asked for (None: one per core).  No more
+    workers than runs, and the cores shared among them: one run per core
+    while there are as many runs as cores, and the last runs of a resumed
+    sweep (or a sweep of one seed) spread over the cores the others left.
+    """
+    n = max(1, min(workers or cores, runs))
+    return n, max(1, cores // n)
+
+
+def _local_cluster(distributed, workers: int | None, runs: int, dashboard_address=None):
+    # one task per process; the PoCL threads of each process share the cores, unless the user set them
+    n, threads = local_layout(workers, runs, default_workers())
+    env = {var: os.environ.get(var, str(threads)) for var in ("POCL_MAX_PTHREAD_COUNT", "POCL_CPU_MAX_CU_NUM")}
+    return distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                     dashboard_address=dashboard_address, env=env)
 
 
@@ -155,7 +168,7 @@ def run_sweep(spec, out_dir=None, scheduler=None, workers=None, client=None, on_
                         from ..evaluator import choose_context
 
                         choose_context(device)
-                    cluster = _local_cluster(distributed, workers or default_workers(), dashboard_address)
+                    cluster = _local_cluster(distributed, workers, len(todo), dashboard_address)
                     client = own_client = distributed.Client(cluster)
             out_dir.mkdir(parents=True, exist_ok=True)
         if progress_bar:
