@@ -1,0 +1,130 @@
+"""Why does one body swim 2 in one eval seed and 24 in another?  The eval seed's two draws, crossed.
+
+``morphology.build`` draws two things from a body's eval seed, in one
+stream: the CPG links of Eq. (9) (which CPG listens to which) and the
+initial phases of the CPGs on their limit cycle.  This takes the last best
+of a run (or ``--generation G``), builds it with each of the N robust seeds
+of ``animat-cl replay --seeds N`` (``replay.robust_seeds``), and swims every
+pairing: the links of seed i with the initial phases of seed j, N x N
+bodies in one launch.  The diagonal is the robust replay itself (checked:
+it must give ``replay.robust``'s distances bit for bit).
+
+Reported per run: the 30-seed mean and sd, and the share of the N x N
+table's variance that the links explain (the variance of its row means),
+that the phases explain (of its column means) and the rest (their
+interaction: two-way analysis of variance without replication, sums of
+squares over the N^2 cells). Also the correlation of each seed's distance
+with its number of links and with the final phase spread of its CPGs
+(``analysis.phase_spread``: 0 when they beat in phase), with the length
+of its centre-of-mass path and with how far the body turned (the
+least-squares rotation of its cells about their centre of mass, first frame
+to last), and the gaits the swims settle into: the seeds split at the widest
+gap of their displacement over the last quarter of the swim.
+
+    python bench/seed_spread.py RUN.h5 [RUN2.h5 ...] [--seeds 30] [--generation G] [--markdown]
+
+Prints one JSON line per run (docs/reproduction.md, "Where the eval seed's
+spread comes from").
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import platform
+
+import numpy as np
+
+from animat_cl import Evaluator, runfile
+from animat_cl.analysis import phase_spread
+from animat_cl.fitness import SWIM_CASES, build_body
+from animat_cl.gait import body_rotation, gaits, path_length
+from animat_cl.replay import load_individual, phase_shifts, record_every, robust, robust_seeds, valid_frames
+
+
+def anova_shares(table: np.ndarray) -> dict:
+    """Shares of the total sum of squares of an (N, N) table: rows, columns, interaction (they sum to 1)."""
+    grand = table.mean()
+    total = float(((table - grand) ** 2).sum())
+    rows = float(table.shape[1] * ((table.mean(axis=1) - grand) ** 2).sum())
+    cols = float(table.shape[0] * ((table.mean(axis=0) - grand) ** 2).sum())
+    return {"links": rows / total, "phases": cols / total, "interaction": (total - rows - cols) / total}
+
+
+def spread(path, n: int, generation: int | None) -> dict:
+    config, run_seed = runfile.read_config(path)
+    g = runfile.read_info(path).generations_done - 1 if generation is None else generation
+    ind = load_individual(path, config, g)
+    seeds = robust_seeds(run_seed, g, n)
+    built = [build_body(ind.embryo, config, int(s)) for s in seeds]
+    if any(case not in SWIM_CASES for _, case in built):
+        raise SystemExit(f"{path}: generation {g}'s best does not swim under every robust seed")
+    bodies = [b for b, _ in built]
+    ev = Evaluator(config)
+    crossed = [dataclasses.replace(bodies[i], cpg_state0=bodies[j].cpg_state0) for i in range(n) for j in range(n)]
+    res = ev.evaluate(crossed)
+    table = np.where(res.diverged, np.nan, res.distance).reshape(n, n)  # [links of i, phases of j]
+    rb = robust(path, g, n, evaluator=ev)
+    if not np.array_equal(np.diag(table), rb.distances, equal_nan=True):
+        raise SystemExit(f"{path}: the diagonal differs from replay.robust; the crossing is not the build")
+    if not np.isfinite(table).all():
+        raise SystemExit(f"{path}: {int((~np.isfinite(table)).sum())} crossed bodies diverged")
+    every = record_every(config.swim.n_steps)
+    spreads, paths, turns, late, late_turn = [], [], [], [], []
+    for b in bodies:  # each seed's own swim: the CPGs' final phase pattern, the path and the turning
+        fr = valid_frames(ev.simulate(b, every))
+        spreads.append(phase_spread(phase_shifts(fr.cpg)))  # over the record's second half
+        paths.append(path_length(fr.com))
+        rot = body_rotation(fr.positions)
+        turns.append(abs(float(rot[-1])))
+        q = 3 * (len(fr.com) - 1) // 4  # the last quarter of the swim: the gait it settled into
+        late.append(float(np.linalg.norm(fr.com[-1] - fr.com[q])))
+        late_turn.append(float(rot[-1] - rot[q]))
+    d = np.diag(table)
+    links = np.array([len(b.cpg_links) for b in bodies])
+    corr = (lambda x: float(np.corrcoef(x, d)[0, 1]) if np.ptp(x) > 0 else float("nan"))
+    return {"run": os.path.basename(str(path)), "generation": g, "seeds": n, "cells": ind.body.n_cells,
+            "cpgs": ind.body.n_cpg, "mean": float(d.mean()), "sd": float(d.std(ddof=1)),
+            "min": float(d.min()), "max": float(d.max()), "shares": anova_shares(table),
+            "row_mean_range": [float(table.mean(axis=1).min()), float(table.mean(axis=1).max())],
+            "col_mean_range": [float(table.mean(axis=0).min()), float(table.mean(axis=0).max())],
+            "links": [int(links.min()), int(links.max())], "corr_links": corr(links),
+            "phase_spread": [float(min(spreads)), float(max(spreads))], "corr_phase_spread": corr(np.array(spreads)),
+            "path": [min(paths), max(paths)], "corr_path": corr(np.array(paths)),
+            "turn_rad": [min(turns), max(turns)], "corr_turn": corr(np.array(turns)),
+            "gaits": gaits(np.array(late), np.array(late_turn), d), "seconds_swim": res.seconds, "machine": platform.processor() or platform.machine(),
+            "device": ev.device.name}
+
+
+def _gaits_md(g: dict) -> str:
+    return "; ".join(f"{n}, {d:.2f} and {t:+.2f} rad, {x:.1f}" for n, d, t, x in
+                     zip(g["seeds"], g["late_displacement"], g["late_turn"], g["distance"]) if n)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("runs", nargs="+")
+    ap.add_argument("--seeds", type=int, default=30)
+    ap.add_argument("--generation", type=int, default=None, help="default: the last")
+    ap.add_argument("--markdown", action="store_true")
+    args = ap.parse_args()
+    out = [spread(p, args.seeds, args.generation) for p in args.runs]
+    for r in out:
+        print(json.dumps(r))
+    if args.markdown:
+        print("\n| run | gen | cells, CPGs | 30 seeds: mean ± sd (min-max) | variance share: links / phases / "
+              "interaction | row means (links) | column means (phases) | gaits: seeds, last-quarter displacement "
+              "and turn, distance (slow; fast) |")
+        print("|---|---|---|---|---|---|---|---|")
+        for r in out:
+            s = r["shares"]
+            print(f"| {r['run']} | {r['generation']} | {r['cells']}, {r['cpgs']} | {r['mean']:.2f} ± {r['sd']:.2f} "
+                  f"({r['min']:.1f}-{r['max']:.1f}) | {s['links']:.2f} / {s['phases']:.2f} / {s['interaction']:.2f} "
+                  f"| {r['row_mean_range'][0]:.1f}-{r['row_mean_range'][1]:.1f} "
+                  f"| {r['col_mean_range'][0]:.1f}-{r['col_mean_range'][1]:.1f} | {_gaits_md(r['gaits'])} |")
+
+
+if __name__ == "__main__":
+    main()

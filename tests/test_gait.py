@@ -1,0 +1,71 @@
+"""animat_cl.gait (turning, path, gaits of a swim) and the variance split of bench/seed_spread.py, by hand."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from animat_cl.gait import body_rotation, gaits, path_length
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def rotate(points: np.ndarray, angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return points @ np.array([[c, s], [-s, c]])  # rows rotated counter-clockwise by angle
+
+
+def test_body_rotation_of_a_rigid_body_is_its_angle_unwrapped_past_pi():
+    rng = np.random.default_rng(3)
+    cells = rng.normal(size=(9, 2))
+    angles = np.linspace(0.0, 5.0, 41)  # past pi: the unwrapped angle keeps counting
+    frames = np.stack([rotate(cells, a) + [0.3 * a, -2.0 + a] for a in angles])  # and drifting
+    np.testing.assert_allclose(body_rotation(frames), angles, atol=1e-12)
+    np.testing.assert_allclose(body_rotation(frames[:, :, ::-1]), -angles, atol=1e-12)  # mirrored: clockwise
+
+
+def test_body_rotation_ignores_a_symmetric_breathing():
+    square = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
+    frames = np.stack([square * (1.0 + 0.3 * math.sin(t)) + [t, 0.0] for t in np.linspace(0, 6, 13)])
+    np.testing.assert_allclose(body_rotation(frames), 0.0, atol=1e-12)
+
+
+def test_path_length_of_a_square_walk():
+    com = np.array([[0.0, 0.0], [3.0, 0.0], [3.0, 4.0], [0.0, 4.0]])
+    assert path_length(com) == 10.0
+    assert path_length(com[:1]) == 0.0
+
+
+def test_gaits_split_at_the_widest_gap():
+    late = np.array([7.1, 0.4, 6.9, 0.2, 7.3])
+    turn = np.array([0.1, -0.1, 0.1, -0.1, 0.2])
+    dist = np.array([21.0, 1.5, 20.0, 1.4, 23.0])
+    g = gaits(late, turn, dist)
+    assert g["seeds"] == [2, 3] and g["gap"] == [0.4, 6.9]
+    assert g["late_displacement"] == pytest.approx([0.3, 7.1]) and g["late_turn"] == pytest.approx([-0.1, 0.4 / 3])
+    assert g["distance"] == pytest.approx([1.45, 64.0 / 3])
+    one = gaits(np.array([2.0]), np.array([0.0]), np.array([5.0]))
+    assert one["seeds"] == [1, 0] and one["gap"] == []
+
+
+def load_seed_spread():
+    spec = importlib.util.spec_from_file_location("bench_seed_spread", ROOT / "bench" / "seed_spread.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_anova_shares_by_hand():
+    anova = load_seed_spread().anova_shares
+    rows, cols = np.array([0.0, 2.0, 4.0]), np.array([1.0, -1.0, 0.0])
+    additive = rows[:, None] + cols[None, :]  # no interaction: SS rows 3*8 = 24, SS cols 3*2 = 6
+    s = anova(additive)
+    assert s["links"] == pytest.approx(0.8) and s["phases"] == pytest.approx(0.2)
+    assert s["interaction"] == pytest.approx(0.0, abs=1e-12)
+    checker = np.array([[1.0, -1.0], [-1.0, 1.0]])  # row and column means equal: all interaction
+    s = anova(checker)
+    assert (s["links"], s["phases"]) == (0.0, 0.0) and s["interaction"] == pytest.approx(1.0)
