@@ -3,7 +3,8 @@
 Reads the run file, checks every argument and the output folder before it
 computes anything (a ``UserError``: one line, exit 2), then writes
 ``DIR/knockout.csv``, ``DIR/knockout.png`` and ``DIR/path.png`` and prints
-a summary (``--json``: one JSON object).
+a summary (``--json``: one JSON object), with the gaits of the best under the
+eval seeds (``gait.seed_swims``).
 """
 
 from __future__ import annotations
@@ -64,6 +65,7 @@ def _check(args) -> tuple:
 def run(args) -> int:
     from . import analysis, runfile
     from .evaluator import Evaluator
+    from .gait import seed_swims
     from .plots_analysis import knockout_rows, write_analysis
     from .replay import load_individual, robust_seeds
     from .sweep.summary import format_table
@@ -76,7 +78,9 @@ def run(args) -> int:
     gens = analysis.sample_generations(gen, args.path_generations)
     evo = analysis.evolutionary_path(args.run, gens, args.seeds, evaluator)
     files = write_analysis(ko, evo, out, f"{args.run}, best of generation {gen}")
-    flare = rear_flare_of(load_individual(args.run, config, gen), config, evaluator)  # docs/analysis.md
+    best = load_individual(args.run, config, gen)
+    flare = rear_flare_of(best, config, evaluator)  # docs/analysis.md
+    gaits = seed_swims(best.embryo, config, robust_seeds(run_seed, gen, args.seeds), evaluator).gaits()
     fin = bool(flare >= FIN_RATIO)
     i = ko.intact
     roles = {r: sum(e.role == r for e in ko.genes) for r in analysis.ROLES}
@@ -89,6 +93,7 @@ def run(args) -> int:
                           "n_cells": i.n_cells, "n_cpg": i.n_cpg, "n_outside": i.n_outside,
                           "n_links": i.n_links, "distance_mean": _num(i.distance_mean), "symmetry": _num(i.symmetry),
                           "rear_flare": _num(flare), "tail_fin": fin,
+                          "gaits": {k: [_num(x) for x in v] for k, v in gaits.items()},
                           "roles": roles, "genes": genes, "path": path,
                           "files": {k: str(v) for k, v in files.items()}}))
         return 0
@@ -96,6 +101,12 @@ def run(args) -> int:
           f"{i.n_outside} outside cells, {i.n_links:.4g} CPG links, symmetry {i.symmetry:.3f}, "
           f"rear flare {flare:.2f} (tail fin: {'yes' if fin else 'no'}), "
           f"distance {i.distance_mean:.4g} (mean over {args.seeds} eval seeds)")
+    if sum(gaits["seeds"]) > 1:
+        print(f"gaits under the {args.seeds} eval seeds (split at the widest gap of the displacement over the "
+              "last quarter of t_sim): " + "; ".join(
+                  f"{n} {name}: {d:.3g} a quarter, {t:+.2f} rad, distance {x:.4g}" for name, n, d, t, x in
+                  zip(("slow", "fast"), gaits["seeds"], gaits["late_displacement"], gaits["late_turn"],
+                      gaits["distance"])))
     print(f"{len(ko.genes)} genes: " + ", ".join(f"{n} {r}" for r, n in roles.items()))
     keep = ("gene", "units", "role", "case", "d_cells", "d_cpg", "d_outside", "d_links", "distance_mean",
             "distance_change")

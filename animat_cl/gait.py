@@ -8,6 +8,8 @@ positions (T, n, 2) and the centre of mass (T, 2), body units.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 
@@ -49,3 +51,55 @@ def gaits(late: np.ndarray, late_turn: np.ndarray, distance: np.ndarray) -> dict
     return {"seeds": [len(g) for g in groups], "late_displacement": [mean(late, g) for g in groups],
             "late_turn": [mean(late_turn, g) for g in groups], "distance": [mean(distance, g) for g in groups],
             "gap": [float(late[order[cut - 1]]), float(late[order[cut]])] if 0 < cut < len(late) else []}
+
+
+@dataclass
+class SeedSwims:
+    """One body's swims under N eval seeds, (N,) each; NaN where it did not swim (or diverged).
+
+    distance (body units, the fitness function's), path (its centre-of-mass
+    path length), turn (radians turned, last frame against the first),
+    late and late_turn (displacement and radians turned over the last
+    quarter of t_sim), phase_spread (``analysis.phase_spread`` of the CPGs
+    over the second half: 0 when they beat in phase).
+    """
+
+    distance: np.ndarray
+    path: np.ndarray
+    turn: np.ndarray
+    late: np.ndarray
+    late_turn: np.ndarray
+    phase_spread: np.ndarray
+
+    def gaits(self) -> dict:
+        """``gaits`` of the swims that swam."""
+        ok = np.isfinite(self.distance)
+        return gaits(self.late[ok], self.late_turn[ok], self.distance[ok])
+
+
+def seed_swims(embryo, config, seeds, evaluator) -> SeedSwims:
+    """Build ``embryo`` with each eval seed and swim it: the distances in one launch (as the run's),
+    then each swim recorded (``replay.record_every`` frames) for its path, turning and gait."""
+    from .analysis import phase_spread
+    from .fitness import SWIM_CASES, build_body
+    from .replay import phase_shifts, record_every, valid_frames
+
+    n = len(seeds)
+    out = {k: np.full(n, np.nan) for k in ("distance", "path", "turn", "late", "late_turn", "phase_spread")}
+    built = [build_body(embryo, config, int(s)) for s in seeds]
+    swim = [i for i, (_, case) in enumerate(built) if case in SWIM_CASES]
+    if not swim:
+        return SeedSwims(**out)
+    res = evaluator.evaluate([built[i][0] for i in swim])
+    out["distance"][swim] = np.where(res.diverged, np.nan, res.distance)
+    every = record_every(config.swim.n_steps)
+    for i in swim:
+        if not np.isfinite(out["distance"][i]):
+            continue
+        fr = valid_frames(evaluator.simulate(built[i][0], every))
+        rot = body_rotation(fr.positions)
+        q = 3 * (len(fr.com) - 1) // 4  # the last quarter: the gait the swim settled into
+        out["path"][i], out["turn"][i] = path_length(fr.com), abs(float(rot[-1]))
+        out["late"][i], out["late_turn"][i] = float(np.linalg.norm(fr.com[-1] - fr.com[q])), float(rot[-1] - rot[q])
+        out["phase_spread"][i] = phase_spread(phase_shifts(fr.cpg))
+    return SeedSwims(**out)

@@ -38,10 +38,9 @@ import platform
 import numpy as np
 
 from animat_cl import Evaluator, runfile
-from animat_cl.analysis import phase_spread
 from animat_cl.fitness import SWIM_CASES, build_body
-from animat_cl.gait import body_rotation, gaits, path_length
-from animat_cl.replay import load_individual, phase_shifts, record_every, robust, robust_seeds, valid_frames
+from animat_cl.gait import seed_swims
+from animat_cl.replay import load_individual, robust, robust_seeds
 
 
 def anova_shares(table: np.ndarray) -> dict:
@@ -71,17 +70,9 @@ def spread(path, n: int, generation: int | None) -> dict:
         raise SystemExit(f"{path}: the diagonal differs from replay.robust; the crossing is not the build")
     if not np.isfinite(table).all():
         raise SystemExit(f"{path}: {int((~np.isfinite(table)).sum())} crossed bodies diverged")
-    every = record_every(config.swim.n_steps)
-    spreads, paths, turns, late, late_turn = [], [], [], [], []
-    for b in bodies:  # each seed's own swim: the CPGs' final phase pattern, the path and the turning
-        fr = valid_frames(ev.simulate(b, every))
-        spreads.append(phase_spread(phase_shifts(fr.cpg)))  # over the record's second half
-        paths.append(path_length(fr.com))
-        rot = body_rotation(fr.positions)
-        turns.append(abs(float(rot[-1])))
-        q = 3 * (len(fr.com) - 1) // 4  # the last quarter of the swim: the gait it settled into
-        late.append(float(np.linalg.norm(fr.com[-1] - fr.com[q])))
-        late_turn.append(float(rot[-1] - rot[q]))
+    sw = seed_swims(ind.embryo, config, seeds, ev)  # each seed's own swim, recorded
+    if not np.array_equal(sw.distance, rb.distances, equal_nan=True):
+        raise SystemExit(f"{path}: gait.seed_swims' distances differ from replay.robust's")
     d = np.diag(table)
     links = np.array([len(b.cpg_links) for b in bodies])
     corr = (lambda x: float(np.corrcoef(x, d)[0, 1]) if np.ptp(x) > 0 else float("nan"))
@@ -91,10 +82,10 @@ def spread(path, n: int, generation: int | None) -> dict:
             "row_mean_range": [float(table.mean(axis=1).min()), float(table.mean(axis=1).max())],
             "col_mean_range": [float(table.mean(axis=0).min()), float(table.mean(axis=0).max())],
             "links": [int(links.min()), int(links.max())], "corr_links": corr(links),
-            "phase_spread": [float(min(spreads)), float(max(spreads))], "corr_phase_spread": corr(np.array(spreads)),
-            "path": [min(paths), max(paths)], "corr_path": corr(np.array(paths)),
-            "turn_rad": [min(turns), max(turns)], "corr_turn": corr(np.array(turns)),
-            "gaits": gaits(np.array(late), np.array(late_turn), d), "seconds_swim": res.seconds, "machine": platform.processor() or platform.machine(),
+            **{name: [float(getattr(sw, k).min()), float(getattr(sw, k).max())] for name, k in
+               (("phase_spread", "phase_spread"), ("path", "path"), ("turn_rad", "turn"))},
+            "corr_phase_spread": corr(sw.phase_spread), "corr_path": corr(sw.path), "corr_turn": corr(sw.turn),
+            "gaits": sw.gaits(), "seconds_swim": res.seconds, "machine": platform.processor() or platform.machine(),
             "device": ev.device.name}
 
 

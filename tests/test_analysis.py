@@ -258,6 +258,14 @@ def test_analyze_json_and_files(tiny_run, tmp_path, capsys):
     best = load_individual(tiny_run, cfg, 2)
     flare = rear_flare_of_swim(best.body.positions, valid_frames(trajectory(best, cfg)).positions)
     assert res["rear_flare"] == pytest.approx(flare, rel=1e-12) and res["tail_fin"] == (flare >= FIN_RATIO)
+    # the gaits: the same eval seeds as the knock-outs' intact swims, so the groups average to their mean
+    g = res["gaits"]
+    n = sum(g["seeds"])
+    assert 1 <= n <= 4 and len(g["distance"]) == 2
+    mean = sum(k * d for k, d in zip(g["seeds"], g["distance"]) if k) / n
+    assert mean == pytest.approx(res["distance_mean"], rel=1e-12)
+    if n > 1:
+        assert g["gap"][0] < g["gap"][1] and g["late_displacement"][0] <= g["gap"][0] < g["late_displacement"][1]
     # the analysed best's distance is replay's over the same seeds
     assert main(["replay", str(tiny_run), "--seeds", "4", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["mean"] == res["distance_mean"] == res["path"]["distance_mean"][-1]
