@@ -264,7 +264,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="sweep spec TOML: base, seeds, [grid] \"section.key\" = [values]")
     p.add_argument("--scheduler", metavar="ADDR",
                    help="Dask scheduler address (tcp://host:8786) or scheduler JSON file; default: a local cluster")
-    p.add_argument("--workers", type=int, metavar="N", help="local cluster worker processes (default: one per core)")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="local cluster worker processes (default: one per core; never more than the runs left, "
+                        "which then share the cores)")
     p.add_argument("--out", metavar="DIR", help="folder of the run files (default: next to the spec, named after it)")
     p.add_argument("--device", help="OpenCL device of every run (default: each worker's PYOPENCL_CTX or PoCL)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
