@@ -58,35 +58,52 @@ def spread(path, n: int, generation: int | None) -> dict:
     ind = load_individual(path, config, g)
     seeds = robust_seeds(run_seed, g, n)
     built = [build_body(ind.embryo, config, int(s)) for s in seeds]
-    if any(case not in SWIM_CASES for _, case in built):
-        raise SystemExit(f"{path}: generation {g}'s best does not swim under every robust seed")
-    bodies = [b for b, _ in built]
+    keep = [i for i, (_, case) in enumerate(built) if case in SWIM_CASES]  # a seed may leave no swimmable body
+    bodies = [built[i][0] for i in keep]
+    k = len(keep)
     ev = Evaluator(config)
-    crossed = [dataclasses.replace(bodies[i], cpg_state0=bodies[j].cpg_state0) for i in range(n) for j in range(n)]
-    res = ev.evaluate(crossed)
-    table = np.where(res.diverged, np.nan, res.distance).reshape(n, n)  # [links of i, phases of j]
+    row = {"run": os.path.basename(str(path)), "generation": g, "seeds": n, "swam": k,
+           "cells": ind.body.n_cells if ind.body is not None else 0,
+           "cpgs": ind.body.n_cpg if ind.body is not None else 0,
+           "machine": platform.processor() or platform.machine(), "device": ev.device.name}
     rb = robust(path, g, n, evaluator=ev)
-    if not np.array_equal(np.diag(table), rb.distances, equal_nan=True):
-        raise SystemExit(f"{path}: the diagonal differs from replay.robust; the crossing is not the build")
-    if not np.isfinite(table).all():
-        raise SystemExit(f"{path}: {int((~np.isfinite(table)).sum())} crossed bodies diverged")
     sw = seed_swims(ind.embryo, config, seeds, ev)  # each seed's own swim, recorded
     if not np.array_equal(sw.distance, rb.distances, equal_nan=True):
         raise SystemExit(f"{path}: gait.seed_swims' distances differ from replay.robust's")
-    d = np.diag(table)
+    d = sw.distance[keep]
+    ok = np.isfinite(d)
+    row.update(mean=float(np.mean(d[ok])) if ok.any() else float("nan"),
+               sd=float(np.std(d[ok], ddof=1)) if ok.sum() > 1 else float("nan"),
+               min=float(np.min(d[ok])) if ok.any() else float("nan"),
+               max=float(np.max(d[ok])) if ok.any() else float("nan"), gaits=sw.gaits())
+    if k < 2:
+        return row
+    crossed = [dataclasses.replace(bodies[i], cpg_state0=bodies[j].cpg_state0) for i in range(k) for j in range(k)]
+    res = ev.evaluate(crossed)
+    table = np.where(res.diverged, np.nan, res.distance).reshape(k, k)  # [links of i, phases of j]
+    if not np.array_equal(np.diag(table), d, equal_nan=True):
+        raise SystemExit(f"{path}: the diagonal differs from replay.robust; the crossing is not the build")
+    finite = bool(np.isfinite(table).all())  # a diverged pairing leaves the split undefined
     links = np.array([len(b.cpg_links) for b in bodies])
-    corr = (lambda x: float(np.corrcoef(x, d)[0, 1]) if np.ptp(x) > 0 else float("nan"))
-    return {"run": os.path.basename(str(path)), "generation": g, "seeds": n, "cells": ind.body.n_cells,
-            "cpgs": ind.body.n_cpg, "mean": float(d.mean()), "sd": float(d.std(ddof=1)),
-            "min": float(d.min()), "max": float(d.max()), "shares": anova_shares(table),
-            "row_mean_range": [float(table.mean(axis=1).min()), float(table.mean(axis=1).max())],
-            "col_mean_range": [float(table.mean(axis=0).min()), float(table.mean(axis=0).max())],
-            "links": [int(links.min()), int(links.max())], "corr_links": corr(links),
-            **{name: [float(getattr(sw, k).min()), float(getattr(sw, k).max())] for name, k in
-               (("phase_spread", "phase_spread"), ("path", "path"), ("turn_rad", "turn"))},
-            "corr_phase_spread": corr(sw.phase_spread), "corr_path": corr(sw.path), "corr_turn": corr(sw.turn),
-            "gaits": sw.gaits(), "seconds_swim": res.seconds, "machine": platform.processor() or platform.machine(),
-            "device": ev.device.name}
+
+    def corr(x):
+        x = np.asarray(x)[ok]
+        return float(np.corrcoef(x, d[ok])[0, 1]) if ok.sum() > 1 and np.ptp(x) > 0 and np.ptp(d[ok]) > 0 \
+            else float("nan")
+
+    nan2 = [float("nan")] * 2
+    row.update(
+        diverged_pairings=int((~np.isfinite(table)).sum()),
+        shares=anova_shares(table) if finite else {"links": float("nan"), "phases": float("nan"),
+                                                   "interaction": float("nan")},
+        row_mean_range=[float(table.mean(axis=1).min()), float(table.mean(axis=1).max())] if finite else nan2,
+        col_mean_range=[float(table.mean(axis=0).min()), float(table.mean(axis=0).max())] if finite else nan2,
+        links=[int(links.min()), int(links.max())], corr_links=corr(links),
+        **{name: [float(np.nanmin(getattr(sw, a)[keep])), float(np.nanmax(getattr(sw, a)[keep]))]
+           for name, a in (("phase_spread", "phase_spread"), ("path", "path"), ("turn_rad", "turn"))},
+        corr_phase_spread=corr(sw.phase_spread[keep]), corr_path=corr(sw.path[keep]), corr_turn=corr(sw.turn[keep]),
+        seconds_swim=res.seconds)
+    return row
 
 
 def _gaits_md(g: dict) -> str:
@@ -110,6 +127,10 @@ def main():
               "and turn, distance (slow; fast) |")
         print("|---|---|---|---|---|---|---|---|")
         for r in out:
+            if "shares" not in r:
+                print(f"| {r['run']} | {r['generation']} | {r['cells']}, {r['cpgs']} | swam under {r['swam']} of "
+                      f"{r['seeds']} seeds | | | | |")
+                continue
             s = r["shares"]
             print(f"| {r['run']} | {r['generation']} | {r['cells']}, {r['cpgs']} | {r['mean']:.2f} ± {r['sd']:.2f} "
                   f"({r['min']:.1f}-{r['max']:.1f}) | {s['links']:.2f} / {s['phases']:.2f} / {s['interaction']:.2f} "

@@ -8,6 +8,7 @@ unfinished one without writing anything.
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -50,6 +51,11 @@ def test_finish_makes_the_figures_the_analysis_and_the_table(runs, tmp_path):
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
     assert r.stdout.count("(identical)") == 2  # every run replays to its stored distance first
     assert (out / "table.md").read_text().startswith("| run |")
+    gaits = (out / "gaits.md").read_text().splitlines()  # one row per run, after the header
+    assert gaits[0].startswith("| run |") and sorted(line.split(" | ")[0] for line in gaits[2:]) == \
+        ["| seed1.h5", "| seed2.h5"]
+    links = re.findall(r"!\[[^]]*\]\(([^)]+)\)", (out / "gallery.md").read_text())
+    assert len(links) == 9 and all(Path(x).is_file() for x in links)  # outside the repository: absolute paths
     means = [last_robust(p)[0] for p in runs]
     best = runs[means.index(max(means))]
     assert f"{best.name}: 3 generations, 30-seed mean {max(means):.2f}  <- best" in r.stdout

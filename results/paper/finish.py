@@ -16,6 +16,10 @@
 5. ``animat-cl analyze BEST --out OUT/analysis``.
 6. Prints the table of docs/reproduction.md (``bench/reproduction.py --markdown``)
    and writes it to OUT/table.md.
+7. ``bench/seed_spread.py`` of every run's last best (its gaits under the 30
+   robust seeds, and what of their spread the links and the phases explain)
+   into OUT/gaits.md.
+8. Writes OUT/gallery.md: the README's gallery of these figures, to paste in.
 """
 
 from __future__ import annotations
@@ -77,7 +81,42 @@ def main() -> int:
     md = table[table.index("| run |"):] if "| run |" in table else table
     (out / "table.md").write_text(md)
     print(f"table: {out / 'table.md'}")
+    spread = subprocess.run([sys.executable, str(ROOT / "bench" / "seed_spread.py"), *map(str, runs), "--markdown"],
+                            check=True, capture_output=True, text=True).stdout
+    (out / "gaits.md").write_text(spread[spread.index("| run |"):])
+    print(f"gaits: {out / 'gaits.md'}")
+    (out / "gallery.md").write_text(gallery(out, best, runs, means, gens))
+    print(f"README gallery: {out / 'gallery.md'}")
     return 0
+
+
+def gallery(out: Path, best: Path, runs: list, means: dict, gens: list) -> str:
+    """The README's gallery of the figures in ``out`` (paths relative to the repository root when inside it)."""
+    try:
+        rel = out.resolve().relative_to(ROOT)
+    except ValueError:
+        rel = out.resolve()
+    fig = (lambda name, alt: f"![{alt}]({rel / name})")
+    others = ", ".join(f"{p.stem} {means[p]:.1f}" for p in runs if p != best)
+    return "\n".join([
+        f"The paper's four runs (`results/paper/`, docs/reproduction.md): the best run is {best.stem} "
+        f"(30-seed mean of its last best {means[best]:.1f}; {others}).",
+        "",
+        "| | |",
+        "|---|---|",
+        f"| {fig('fitness.png', 'fitness')} Best and median fitness of the runs (Fig. 5) "
+        f"| {fig('morphology.png', 'morphology')} Best body of {best.stem} at generations "
+        f"{', '.join(map(str, gens))} (Fig. 6) |",
+        f"| {fig('development.png', 'development')} Development of the final best (Fig. 7) "
+        f"| {fig('swimming.png', 'swimming')} Its swim and the centre-of-mass path (Fig. 8) |",
+        f"| {fig('cpg.png', 'cpg')} CPG outputs and phase shifts (Fig. 10) "
+        f"| {fig('orientation.png', 'orientation')} CPG orientations and muscle-to-neuron wiring (Fig. 11) |",
+        f"| {fig('analysis/knockout.png', 'knockout')} Gene knock-outs of the final best "
+        f"| {fig('analysis/path.png', 'path')} The best over the generations |",
+        "",
+        fig("swim.gif", "swim"),
+        "",
+    ])
 
 
 if __name__ == "__main__":
