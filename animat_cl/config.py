@@ -43,6 +43,7 @@ MAX_STEPS = 2**31 - 1
 # field's default.
 LEGACY = {
     "body.spring_local": 0.0,          # no local spring rule (issue "Physical bodies")
+    "body.min_area": 0.0,              # flat bodies swim (before the paper runs found them, docs/model.md)
     "body.stroke": "relative",         # stroke proportional to the rest length
     "es.reevaluate": False,            # elitists keep their first draw (issue "Trustworthy fitness")
     "fitness.guard": "off",            # no convergence guard (issue "Trustworthy fitness")
@@ -143,6 +144,9 @@ class BodyConfig(_Section):
                              "distance of their two cells; 0: off (old runs; docs/model.md)", lo=0.0)
     flat_triangle: float = _f(1e-6, "Delaunay triangles lower than this times their longest edge are flat: that edge is "
                               "dropped; only flat triangles: no body (docs/model.md)", lo=0.0)
+    min_area: float = _f(0.1, "a body whose outer ring encloses less than this times n_cells l_n^2 is flat (its cells "
+                         "on a line, a hair apart): case 'flat', scored as disconnected; 0: off (old runs; "
+                         "docs/model.md)", lo=0.0)
 
 
 @dataclass(frozen=True)

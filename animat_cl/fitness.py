@@ -8,7 +8,7 @@ the case table (minimised; Eq. 17 read as the centre-of-mass distance D):
 |-----------------------|-------------------|
 | too_small (n_c < 10)  | 600 - n_c         |
 | too_big (n_c > 500)   | n_c               |
-| disconnected          | 100               |
+| disconnected, flat    | 100               |
 | no_cpg, only_cpg      | 0                 |
 | swim                  | -D                |
 | swim_cpg_unconnected  | -D / 2            |
@@ -42,7 +42,7 @@ if TYPE_CHECKING:  # only for annotations
 
 # The order is the run file's case code (index into CASES): append only.
 CASES = ("too_small", "too_big", "disconnected", "no_cpg", "only_cpg", "swim", "swim_cpg_unconnected", "diverged",
-         "unconverged")
+         "unconverged", "flat")
 SWIM_CASES = ("swim", "swim_cpg_unconnected")  # built bodies that are swum
 DIVERGED = "diverged"                          # a swim that turned non-finite
 UNCONVERGED = "unconverged"                    # a candidate whose distance the guard found not converged in dt
@@ -78,7 +78,7 @@ def case_fitness(case: str, n_cells: int, distance: float, config: Config) -> fl
         return f.too_small_base - n_cells
     if case == "too_big":
         return float(n_cells)
-    if case == "disconnected":
+    if case in ("disconnected", "flat"):
         return f.disconnected
     if case in ("no_cpg", "only_cpg"):
         return f.no_motion
@@ -103,6 +103,19 @@ def _count_case(n_cells: int, config: Config) -> str | None:
     return None
 
 
+def is_flat(info: BodyInfo, config: Config) -> bool:
+    """The body's outer ring encloses less than ``body.min_area`` n_cells l_n^2: a flat body.
+
+    Its cells lie on a line a hair apart (every Delaunay triangle a sliver
+    that passes ``body.flat_triangle``), so it has no width to be a tissue
+    and folds through itself as it swims; evolution found such chains and
+    let them win (docs/model.md, "Flat bodies").  Connected 2-D bodies
+    enclose 0.27 l_n^2 a cell or more (the lowest 1 % of random ones).
+    """
+    b = config.body
+    return abs(info.ring_area) < b.min_area * info.n_cells * b.rest_normal ** 2
+
+
 def classify(info: BodyInfo, config: Config) -> str:
     """The fitness case (MODEL.md section 7) of a built body, before the swim.
 
@@ -114,6 +127,8 @@ def classify(info: BodyInfo, config: Config) -> str:
         return count
     if not info.connected:
         return "disconnected"
+    if is_flat(info, config):
+        return "flat"
     if info.n_cpg == 0:
         return "no_cpg"
     if info.n_cpg == info.n_cells:

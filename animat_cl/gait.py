@@ -103,3 +103,28 @@ def seed_swims(embryo, config, seeds, evaluator) -> SeedSwims:
         out["late"][i], out["late_turn"][i] = float(np.linalg.norm(fr.com[-1] - fr.com[q])), float(rot[-1] - rot[q])
         out["phase_spread"][i] = phase_spread(phase_shifts(fr.cpg))
     return SeedSwims(**out)
+
+
+def ring_crosses_itself(positions: np.ndarray, ring: np.ndarray) -> bool:
+    """Whether the closed outer ring through ``positions[ring]`` crosses itself (the body folded).
+
+    ``positions`` (n, 2), ``ring`` (b,) cell indices in ring order (a cell may
+    appear twice).  Two ring segments cross when each one's end points lie
+    strictly on opposite sides of the other; segments that share a cell never
+    count (they meet there), nor do touching or collinear ones.
+    """
+    ring = np.asarray(ring)
+    m = len(ring)
+    if m < 4:
+        return False
+    nxt = np.roll(ring, -1)
+    i, j = np.triu_indices(m, 2)
+    cells = np.stack([ring[i], nxt[i], ring[j], nxt[j]], axis=1)
+    share = (cells[:, :2, None] == cells[:, None, 2:]).any(axis=(1, 2))
+    i, j = i[~share], j[~share]
+    a, b, c, d = positions[ring[i]], positions[nxt[i]], positions[ring[j]], positions[nxt[j]]
+
+    def side(p, q, r):  # > 0: r left of p->q
+        return (q[:, 0] - p[:, 0]) * (r[:, 1] - p[:, 1]) - (q[:, 1] - p[:, 1]) * (r[:, 0] - p[:, 0])
+
+    return bool(np.any((side(c, d, a) * side(c, d, b) < 0) & (side(a, b, c) * side(a, b, d) < 0)))

@@ -15,7 +15,11 @@ it), and reports:
   many cells that concerned;
 * over the swimmers, the median Delaunay edge over the median
   nearest-neighbour distance (10th, 50th, 90th percentile): how far the
-  median-edge spring cutoff sits from the local spacing.
+  median-edge spring cutoff sits from the local spacing;
+* over the connected bodies in the cell window, the area of the outer ring
+  per cell in units of l_n^2 (percentiles, and how many fall below 0.05,
+  0.1, 0.2): flat bodies, whose cells lie on a line, have almost none
+  (``body.min_area``, docs/model.md).
 
 ``--set section.key=value`` (repeatable, a TOML value) changes the config,
 e.g. ``--set body.flat_triangle=1e-10``.
@@ -40,8 +44,8 @@ from scipy.spatial import cKDTree
 
 from animat_cl import Config, Genome, develop
 from animat_cl.config import tomllib  # tomllib, or tomli before Python 3.11
-from animat_cl.fitness import CASES, SWIM_CASES
-from animat_cl.morphology import COINCIDENT, build, classify
+from animat_cl.fitness import CASES, SWIM_CASES, classify
+from animat_cl.morphology import COINCIDENT, build
 
 TARGET = 0.05
 
@@ -72,7 +76,7 @@ def main():
     genomes = [Genome.random(rng, config) for _ in range(args.genomes)]
     eval_seeds = rng.integers(0, 2**63, size=len(genomes))
     t0 = time.perf_counter()
-    cases, cells, coincident_embryos, coincident_cells, edge_over_nn = [], [], 0, 0, []
+    cases, cells, coincident_embryos, coincident_cells, edge_over_nn, area = [], [], 0, 0, [], []
     for g, s in zip(genomes, eval_seeds):
         emb = develop(g, config)
         pos = np.asarray(emb.positions, float).reshape(-1, 2)
@@ -87,6 +91,8 @@ def main():
         else:
             _, info = build(emb, config, int(s))
             case = classify(info, config)
+            if info.connected:  # swimmers and flat bodies: the outer ring's area per cell, in l_n^2
+                area.append(info.ring_area / (info.n_cells * config.body.rest_normal ** 2))
             if case in SWIM_CASES:
                 nn = cKDTree(pos).query(pos, k=2)[0][:, 1]
                 edge_over_nn.append(info.median_edge / float(np.median(nn)))
@@ -107,6 +113,10 @@ def main():
         "embryos_with_coincident_cells": coincident_embryos, "coincident_cells": coincident_cells,
         "swimmer_median_edge_over_nn_p10_50_90": [round(float(q), 2) for q in np.percentile(edge_over_nn, [10, 50, 90])]
         if edge_over_nn else None,
+        "connected_area_per_cell_p0_1_5_10_50": [round(float(q), 4) for q in np.percentile(area, [0, 1, 5, 10, 50])]
+        if area else None,
+        "connected_area_per_cell_below_0.05_0.1_0.2": [int(np.sum(np.array(area) < x)) for x in (0.05, 0.1, 0.2)],
+        "connected": len(area),
         "config_changes": args.set,
         "seconds": round(seconds, 1),
         "machine": {"host": platform.node(), "cores": os.cpu_count(), "python": platform.python_version()},

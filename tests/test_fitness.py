@@ -42,7 +42,7 @@ class DivergingEvaluator:
 
 @pytest.mark.parametrize("case, n, d, want", [
     ("too_small", 3, np.nan, 597.0), ("too_small", 0, np.nan, 600.0), ("too_big", 512, np.nan, 512.0),
-    ("disconnected", 40, np.nan, 100.0), ("no_cpg", 40, np.nan, 0.0), ("only_cpg", 40, np.nan, 0.0),
+    ("disconnected", 40, np.nan, 100.0), ("flat", 40, np.nan, 100.0), ("no_cpg", 40, np.nan, 0.0), ("only_cpg", 40, np.nan, 0.0),
     ("swim", 40, 2.5, -2.5), ("swim_cpg_unconnected", 40, 2.5, -1.25), ("diverged", 40, np.nan, 1000.0)])
 def test_case_fitness_table(case, n, d, want):
     assert case_fitness(case, n, d, Config()) == want
@@ -53,16 +53,56 @@ def test_case_fitness_rejects_unknown_case():
         case_fitness("swam", 10, 1.0, Config())
 
 
+AREA = 1e4  # body units^2: well above body.min_area * n_cells * l_n^2 for every count below
+EDGE = 0.1 * 40 * 2.0 ** 2  # the default min_area (0.1) times 40 cells times l_n^2 (l_n = 2)
+
+
 @pytest.mark.parametrize("info, want", [
-    (BodyInfo(9, 3, connected=True, cpg_connected=True), "too_small"),     # the count comes first
-    (BodyInfo(501, 3, connected=True, cpg_connected=True), "too_big"),
-    (BodyInfo(10, 3, connected=True, cpg_connected=True), "swim"),         # both window ends belong to it
-    (BodyInfo(500, 3, connected=True), "swim_cpg_unconnected"),
+    (BodyInfo(9, 3, connected=True, cpg_connected=True, ring_area=AREA), "too_small"),  # the count comes first
+    (BodyInfo(501, 3, connected=True, cpg_connected=True, ring_area=AREA), "too_big"),
+    (BodyInfo(10, 3, connected=True, cpg_connected=True, ring_area=AREA), "swim"),  # both window ends belong to it
+    (BodyInfo(500, 3, connected=True, ring_area=AREA), "swim_cpg_unconnected"),
     (BodyInfo(40, 3), "disconnected"),                                      # no body built: not connected
-    (BodyInfo(40, 0, connected=True), "no_cpg"),
-    (BodyInfo(40, 40, connected=True, cpg_connected=True), "only_cpg")])
+    (BodyInfo(40, 0, connected=True, ring_area=AREA), "no_cpg"),
+    (BodyInfo(40, 40, connected=True, cpg_connected=True, ring_area=AREA), "only_cpg"),
+    (BodyInfo(40, 3, connected=True, cpg_connected=True, ring_area=EDGE), "swim"),  # exactly min_area: a body
+    (BodyInfo(40, 3, connected=True, cpg_connected=True, ring_area=EDGE * (1 - 1e-12)), "flat"),
+    (BodyInfo(40, 3, connected=True, cpg_connected=True, ring_area=-EDGE * 0.5), "flat"),  # either orientation
+    (BodyInfo(40, 0, connected=True, ring_area=0.0), "flat")])             # flat before the CPG cases
 def test_classify_decides_the_case_from_the_body_info(info, want):
     assert classify(info, Config()) == want
+
+
+def test_flat_is_off_in_old_configs():
+    from animat_cl.config import LEGACY
+
+    old = Config().replace(body={"min_area": LEGACY["body.min_area"]})
+    assert classify(BodyInfo(40, 3, connected=True, cpg_connected=True, ring_area=0.0), old) == "swim"
+
+
+def zigzag(width: float, n: int = 12, spacing: float = 1.9):
+    """Two rows of cells, ``width`` apart across and staggered along a diagonal: a strip two cells wide
+    (width ~ spacing) or, with a tiny width, the flat chain the seed-4 paper run evolved (docs/model.md)."""
+    t = np.arange(n) * spacing / 2
+    across = np.where(np.arange(n) % 2 == 0, 0.0, width)
+    d, perp = np.array([0.72, -0.69]), np.array([0.69, 0.72])
+    return np.array([50.0, 40.0]) + t[:, None] * d + across[:, None] * perp
+
+
+@pytest.mark.parametrize("width, want", [(1e-3, "flat"), (1.6, "swim")])
+def test_a_flat_chain_is_flat_and_a_strip_swims(width, want):
+    from animat_cl.morphology import build
+
+    pos = zigzag(width)
+    n = len(pos)
+    is_cpg = np.zeros(n, bool)
+    is_cpg[[2, 7]] = True
+    nr = np.full((n, 4), np.nan)
+    nr[is_cpg] = (0.5, 0.5, 0.5, 0.25)
+    emb = Embryo(pos, is_cpg, nr, np.array([0.25, 0.75]), np.zeros((0, 100, 80)), 100, 80)
+    body, info = build(emb, Config(), 0)
+    assert body is not None and info.connected  # flat_triangle (1e-6) lets the slivers through
+    assert build_body(emb, Config(), 0)[1] == want
 
 
 def test_embryos_outside_the_cell_window_are_not_built(monkeypatch):

@@ -69,3 +69,18 @@ def test_anova_shares_by_hand():
     checker = np.array([[1.0, -1.0], [-1.0, 1.0]])  # row and column means equal: all interaction
     s = anova(checker)
     assert (s["links"], s["phases"]) == (0.0, 0.0) and s["interaction"] == pytest.approx(1.0)
+
+
+def test_ring_crossing_a_square_a_bow_tie_and_a_ring_through_a_cell_twice():
+    from animat_cl.gait import ring_crosses_itself
+
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    assert not ring_crosses_itself(square, np.array([0, 1, 2, 3]))
+    assert ring_crosses_itself(square, np.array([0, 1, 3, 2]))  # a bow tie: 1-3 crosses 2-0
+    # two triangles joined at cell 2, the ring passing it twice: touching is not crossing
+    bowl = np.array([[0.0, 0.0], [1.0, 0.0], [1.5, 1.0], [2.0, 2.0], [3.0, 2.0]])
+    assert not ring_crosses_itself(bowl, np.array([0, 1, 2, 3, 4, 2]))
+    folded = bowl.copy()
+    folded[4] = [1.0, 0.5]  # cell 4 swung back: segment 3-4 crosses 2-0 at (1.2, 0.8)
+    assert ring_crosses_itself(folded, np.array([0, 1, 2, 3, 4, 2]))
+    assert not ring_crosses_itself(square[:3], np.array([0, 1, 2]))

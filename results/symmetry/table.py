@@ -11,7 +11,7 @@ is on disk).
 
     python results/symmetry/table.py [RUN.h5 | FOLDER ...] [--generations 150] [--every 10] [--seeds 30]
 
-Default: the paper's setting (results/paper/paper/seed1.h5, seed2.h5) and
+Default: the paper's setting (results/paper/old-model/seed1.h5, seed2.h5) and
 the mirrored arm (results/symmetry/symmetry/*.h5).
 
 Prints a markdown table.
@@ -32,7 +32,7 @@ from animat_cl.replay import load_individual, robust
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     here = Path(__file__).parent
-    ap.add_argument("runs", nargs="*", default=[str(here.parent / "paper" / "paper" / f"seed{s}.h5") for s in (1, 2)]
+    ap.add_argument("runs", nargs="*", default=[str(here.parent / "paper" / "old-model" / f"seed{s}.h5") for s in (1, 2)]
                     + [str(here / "symmetry")], help="run files or folders of run files")
     ap.add_argument("--generations", type=int, default=150, help="read every run up to this many generations")
     ap.add_argument("--every", type=int, default=10)
