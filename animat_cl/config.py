@@ -31,6 +31,7 @@ PRECISIONS = ("float64", "float32")
 REST_MODES = ("stress-free", "normal")
 STROKES = ("bounded", "relative")
 GUARDS = ("exclude", "lower", "off")
+FOLDS = ("exclude", "off")
 MATERNAL_X = ("linear", "mirrored")
 DIVISIONS = ("absolute", "mirrored")
 # the kernel counts integrator steps in a signed 32-bit int
@@ -47,6 +48,7 @@ LEGACY = {
     "body.stroke": "relative",         # stroke proportional to the rest length
     "es.reevaluate": False,            # elitists keep their first draw (issue "Trustworthy fitness")
     "fitness.guard": "off",            # no convergence guard (issue "Trustworthy fitness")
+    "fitness.fold": "off",             # folding bodies swim (before the paper runs found them, docs/model.md)
     "dev.maternal_x": "linear",        # the paper's cues (issue 14: these three are also the defaults)
     "dev.division": "absolute",
     "dev.founders": 1,
@@ -261,6 +263,11 @@ class FitnessConfig(_Section):
     unconverged: float = _f(0.0, "fitness of a candidate the guard found unconverged (as a body that does not move)")
     guard_tolerance: float = _f(0.02, "a candidate is unconverged when its distance's estimated relative error at "
                                 "swim.dt exceeds this", lo=0.0, lo_open=True)
+    fold: str = _f("exclude", "the fold check (guard.py, docs/model.md): each candidate for parenthood is swum again "
+                   "with its frames recorded; 'exclude': one whose outer ring crosses itself in any frame (the "
+                   "body folded through itself) becomes case 'folded' (fitness.folded); 'off': old runs",
+                   choices=FOLDS)
+    folded: float = _f(0.0, "fitness of a candidate that folded through itself (as a body that does not move)")
 
 
 @dataclass(frozen=True)

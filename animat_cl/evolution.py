@@ -24,6 +24,7 @@ from .errors import RunFileError
 from .evaluator import Evaluator
 from .fitness import SWIM_CASES, assess
 from .guard import guard
+from .guard import is_on as guard_is_on
 
 
 def next_generation(state: es.ESState, config: Config, evaluator, workers: int = 1
@@ -41,7 +42,7 @@ def next_generation(state: es.ESState, config: Config, evaluator, workers: int =
     genomes, seeds = offspring.genomes, offspring.seed
     if again is not None:
         genomes, seeds = genomes + again.genomes, np.concatenate([seeds, again.seed])
-    guarded = config.fitness.guard != "off"
+    guarded = guard_is_on(config)
     a = assess(genomes, seeds, config, evaluator, workers=workers, keep_bodies=guarded)
     if guarded:
         a, _ = guard(a, len(offspring), config, evaluator)

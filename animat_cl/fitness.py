@@ -13,13 +13,13 @@ the case table (minimised; Eq. 17 read as the centre-of-mass distance D):
 | swim                  | -D                |
 | swim_cpg_unconnected  | -D / 2            |
 | diverged              | 1000              |
-| unconverged           | 0 (guard.py)      |
+| unconverged, folded   | 0 (guard.py)      |
 
 This module is the only home of the case names: ``classify`` decides the
 case of a built body, ``build_body`` adds the cell-count window before
 building, ``assess`` turns a swim that diverged into "diverged", the
 convergence guard (guard.py) marks a candidate whose distance is not
-converged in dt "unconverged", and ``case_fitness`` scores a case.  Everything else uses ``CASES`` and
+converged in dt "unconverged" and one that folds through itself "folded", and ``case_fitness`` scores a case.  Everything else uses ``CASES`` and
 ``SWIM_CASES``.
 """
 
@@ -42,11 +42,12 @@ if TYPE_CHECKING:  # only for annotations
 
 # The order is the run file's case code (index into CASES): append only.
 CASES = ("too_small", "too_big", "disconnected", "no_cpg", "only_cpg", "swim", "swim_cpg_unconnected", "diverged",
-         "unconverged", "flat")
+         "unconverged", "flat", "folded")
 SWIM_CASES = ("swim", "swim_cpg_unconnected")  # built bodies that are swum
 DIVERGED = "diverged"                          # a swim that turned non-finite
 UNCONVERGED = "unconverged"                    # a candidate whose distance the guard found not converged in dt
-SWUM_CASES = SWIM_CASES + (DIVERGED, UNCONVERGED)  # what a swum body can end as
+FOLDED = "folded"                              # a candidate whose outer ring crossed itself as it swam
+SWUM_CASES = SWIM_CASES + (DIVERGED, UNCONVERGED, FOLDED)  # what a swum body can end as
 DEVELOP_CHUNK = 64  # genomes developed before their bodies are built: their TF fields take about 1 MB each
 
 
@@ -86,6 +87,8 @@ def case_fitness(case: str, n_cells: int, distance: float, config: Config) -> fl
         return f.diverged
     if case == "unconverged":
         return f.unconverged
+    if case == "folded":
+        return f.folded
     if case == "swim":
         return -distance
     if case == "swim_cpg_unconnected":
@@ -109,7 +112,7 @@ def is_flat(info: BodyInfo, config: Config) -> bool:
     Its cells lie on a line a hair apart (every Delaunay triangle a sliver
     that passes ``body.flat_triangle``), so it has no width to be a tissue
     and folds through itself as it swims; evolution found such chains and
-    let them win (docs/model.md, "Flat bodies").  Connected 2-D bodies
+    let them win (docs/model.md, "Flat and folding bodies").  Connected 2-D bodies
     enclose 0.27 l_n^2 a cell or more (the lowest 1 % of random ones).
     """
     b = config.body

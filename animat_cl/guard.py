@@ -15,6 +15,14 @@ or is ranked by the lower of its two distances (mode "lower").  Candidates
 are the ``es.elitists`` best of the pool and the ``es.mu`` best offspring,
 rechecked until the candidates no longer change, so the parents chosen are
 converged whenever mu converged candidates exist.
+
+The fold check (``fitness.fold``) rides on the same candidate rounds: each
+candidate is swum once more at swim.dt with its frames recorded
+(``replay.record_every``), and one whose outer ring crosses itself in any
+frame (``gait.ring_crosses_itself``: the body folded through itself, which
+nothing in the swim forbids) becomes case "folded" (fitness
+``fitness.folded``).  Evolution found small bodies that swim folded
+(docs/model.md, "Flat and folding bodies").
 """
 
 from __future__ import annotations
@@ -25,7 +33,7 @@ import numpy as np
 
 from .config import Config
 from .es import rank
-from .fitness import DIVERGED, SWIM_CASES, UNCONVERGED, Assessment, case_fitness
+from .fitness import DIVERGED, FOLDED, SWIM_CASES, UNCONVERGED, Assessment, case_fitness
 
 ORDER = {"semi-implicit-euler": 1, "midpoint": 2, "rk4": 4}  # global order of each integrator
 MAX_ROUNDS = 32  # candidate rounds; each round only swims the candidates not yet checked
@@ -49,41 +57,62 @@ def coarse_error(coarse: np.ndarray, fine: np.ndarray, refine: int, order: int) 
         return np.abs(coarse - fine) / (1.0 - float(refine) ** -order) / np.abs(fine)
 
 
+def folds(body, config: Config, evaluator) -> bool:
+    """Whether ``body``'s outer ring crosses itself in any recorded frame of its swim at swim.dt."""
+    from .gait import ring_crossings
+    from .replay import record_every, valid_frames
+
+    frames = valid_frames(evaluator.simulate(body, record_every(config.swim.n_steps))).positions
+    return bool(ring_crossings(frames, body.ring).any())
+
+
+def is_on(config: Config) -> bool:
+    """Whether ``guard`` has anything to do: the convergence guard or the fold check is on."""
+    return config.fitness.guard != "off" or config.fitness.fold != "off"
+
+
 def guard(a: Assessment, n_offspring: int, config: Config, evaluator) -> tuple[Assessment, dict]:
-    """``a`` with its unconverged candidates marked (``fitness.guard``), and counts.
+    """``a`` with its unconverged (``fitness.guard``) and folding (``fitness.fold``) candidates marked, and counts.
 
     ``a`` covers the offspring (first ``n_offspring``) and then the
     re-evaluated parents, with ``bodies`` kept.  Returns the new assessment
     (case, fitness or distance of the guarded entries replaced, the swim
-    seconds including the guard's) and ``{"checked", "guarded"}``.
+    seconds including the guard's) and ``{"checked", "guarded", "folded"}``.
     """
     f = config.fitness
     fit, dist, case = a.fitness.copy(), a.distance.copy(), a.case.copy()
     checked = np.zeros(len(fit), bool)
     swims = np.isin(case, SWIM_CASES)
-    guarded = 0
+    guarded = folded = 0
     t0 = time.perf_counter()
-    fine = fine_evaluator(evaluator)
+    fine = fine_evaluator(evaluator) if f.guard != "off" else None
     order = ORDER[config.swim.integrator]
     for _ in range(MAX_ROUNDS):
         top = np.r_[rank(fit[:n_offspring])[: config.es.mu], rank(fit)[: config.es.elitists]]
         todo = np.unique(top[swims[top] & ~checked[top]])
         if not len(todo):
             break
-        res = fine.evaluate([a.bodies[i] for i in todo])
         checked[todo] = True
-        err = coarse_error(dist[todo], res.distance, f.guard_refine, order)
-        for i, d_fine, bad, e in zip(todo, res.distance, res.diverged, err):
-            if bad:  # the finer step blew up: the coarse value cannot be trusted
-                case[i], dist[i] = DIVERGED, np.nan
-            elif e > f.guard_tolerance and f.guard == "exclude":
-                case[i] = UNCONVERGED
-            elif e > f.guard_tolerance:
-                dist[i] = min(dist[i], d_fine)
-            else:
-                continue
-            fit[i] = case_fitness(case[i], a.n_cells[i], dist[i], config)
-            guarded += 1
+        if fine is not None:
+            res = fine.evaluate([a.bodies[i] for i in todo])
+            err = coarse_error(dist[todo], res.distance, f.guard_refine, order)
+            for i, d_fine, bad, e in zip(todo, res.distance, res.diverged, err):
+                if bad:  # the finer step blew up: the coarse value cannot be trusted
+                    case[i], dist[i] = DIVERGED, np.nan
+                elif e > f.guard_tolerance and f.guard == "exclude":
+                    case[i] = UNCONVERGED
+                elif e > f.guard_tolerance:
+                    dist[i] = min(dist[i], d_fine)
+                else:
+                    continue
+                fit[i] = case_fitness(case[i], a.n_cells[i], dist[i], config)
+                guarded += 1
+        if f.fold == "exclude":
+            for i in todo:
+                if case[i] in SWIM_CASES and folds(a.bodies[i], config, evaluator):
+                    case[i] = FOLDED
+                    fit[i] = case_fitness(FOLDED, a.n_cells[i], dist[i], config)
+                    folded += 1
     out = Assessment(fit, dist, a.n_cells, case, a.seconds_develop, a.seconds_build,
                      a.seconds_swim + time.perf_counter() - t0, a.bodies)
-    return out, {"checked": int(checked.sum()), "guarded": guarded}
+    return out, {"checked": int(checked.sum()), "guarded": guarded, "folded": folded}

@@ -6,15 +6,16 @@ fold: its outer ring crosses itself.  Evolution found flat chains that do
 checkpoint's parents and the stored bests of ``--generations`` (default:
 the last) with their stored eval seeds, records each swim
 (``replay.record_every`` frames) and reports per body the share of frames
-whose outer ring crosses itself (``gait.ring_crosses_itself``), and the
+whose outer ring crosses itself (``gait.ring_crossings``), and the
 area its ring encloses at t = 0 per cell in l_n^2 (``body.min_area`` is
 the floor of a body; flat chains have about 1e-4).
 
     python bench/folding.py RUN.h5 [RUN2.h5 ...] [--generations 0,50,99] [--every 1]
 
 Prints one JSON line per run: how many parents fold in any frame, the
-largest share of folded frames, the smallest area per cell, and the same
-for each best.  ``--every`` checks every k-th recorded frame.
+largest share of folded frames, the smallest area per cell, the median
+stored distance of the folding parents and of the others, and the same for
+each best.  ``--every`` checks every k-th recorded frame.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ import platform
 import numpy as np
 
 from animat_cl import Evaluator, develop, runfile
-from animat_cl.gait import ring_crosses_itself
+from animat_cl.gait import ring_crossings
 from animat_cl.morphology import build
 from animat_cl.replay import record_every, valid_frames
 
@@ -35,7 +36,7 @@ from animat_cl.replay import record_every, valid_frames
 def folding(body, config, evaluator, every: int) -> float:
     """Share of the checked frames of ``body``'s swim in which its outer ring crosses itself."""
     frames = valid_frames(evaluator.simulate(body, record_every(config.swim.n_steps))).positions[::every]
-    return float(np.mean([ring_crosses_itself(p, body.ring) for p in frames]))
+    return float(np.mean(ring_crossings(frames, body.ring)))
 
 
 def check(genome, seed, config, evaluator, every: int) -> dict | None:
@@ -57,8 +58,13 @@ def main():
         info = runfile.read_info(path)
         ev = Evaluator(config)
         state = runfile.load_state(path)
-        parents = [r for r in (check(g, s, config, ev, args.every)
-                               for g, s in zip(state.parents.genomes, state.parents.seed)) if r is not None]
+        parents = []
+        for g, s, d in zip(state.parents.genomes, state.parents.seed, state.parents.distance):
+            r = check(g, s, config, ev, args.every)
+            if r is not None:
+                parents.append({**r, "distance": float(d)})
+        fold = [p["distance"] for p in parents if p["folded_frames"] > 0]
+        flat = [p["distance"] for p in parents if p["folded_frames"] == 0]
         gens = ([info.generations_done - 1] if args.generations is None
                 else [int(x) for x in args.generations.split(",")])
         bests = {}
@@ -71,6 +77,8 @@ def main():
             "parents_folding": sum(p["folded_frames"] > 0 for p in parents),
             "parents_max_folded_share": max((p["folded_frames"] for p in parents), default=None),
             "parents_min_area_per_cell": min((p["area_per_cell"] for p in parents), default=None),
+            "median_distance_folding_unfolded": [float(np.median(fold)) if fold else None,
+                                                 float(np.median(flat)) if flat else None],
             "bests": {str(g): b for g, b in bests.items()},
             "machine": {"host": platform.node(), "cores": os.cpu_count(), "python": platform.python_version()},
         }))

@@ -84,3 +84,32 @@ def test_ring_crossing_a_square_a_bow_tie_and_a_ring_through_a_cell_twice():
     folded[4] = [1.0, 0.5]  # cell 4 swung back: segment 3-4 crosses 2-0 at (1.2, 0.8)
     assert ring_crosses_itself(folded, np.array([0, 1, 2, 3, 4, 2]))
     assert not ring_crosses_itself(square[:3], np.array([0, 1, 2]))
+
+
+def crosses_by_loops(pos, ring) -> bool:
+    """The reference: every pair of ring segments that share no cell, tested one by one."""
+    m = len(ring)
+
+    def side(p, q, r):
+        return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+
+    for i in range(m):
+        for j in range(i + 1, m):
+            a, b, c, d = ring[i], ring[(i + 1) % m], ring[j], ring[(j + 1) % m]
+            if {a, b} & {c, d}:
+                continue
+            pa, pb, pc, pd = pos[a], pos[b], pos[c], pos[d]
+            if side(pc, pd, pa) * side(pc, pd, pb) < 0 and side(pa, pb, pc) * side(pa, pb, pd) < 0:
+                return True
+    return False
+
+
+def test_ring_crossings_of_many_frames_agree_with_the_loops():
+    from animat_cl.gait import ring_crossings
+
+    rng = np.random.default_rng(8)
+    ring = np.array([0, 1, 2, 3, 4, 5, 2])  # cell 2 twice
+    frames = rng.normal(size=(40, 6, 2))
+    want = [crosses_by_loops(f, ring) for f in frames]
+    assert 0 < sum(want) < 40  # random hexagons: some cross, some do not
+    assert ring_crossings(frames, ring).tolist() == want

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
@@ -12,6 +15,7 @@ from animat_cl.guard import coarse_error, guard
 from helpers import config_with
 
 TINY = dict(swim={"t_sim": 8.0}, es={"mu": 4, "lam": 8, "elitists": 2})
+NO_FOLD = {"fold": "off"}  # the convergence guard's tests: the fold check has its own below
 
 
 def test_richardson_error_by_hand():
@@ -32,7 +36,7 @@ def _swimmers(cfg, make_evaluator, n=200, seed=4):
 
 @pytest.mark.parametrize("mode", ["exclude", "lower"])
 def test_a_tolerance_nothing_meets_guards_every_candidate_and_only_candidates(make_evaluator, mode):
-    cfg = config_with(**TINY, fitness={"guard": mode, "guard_tolerance": 1e-300})
+    cfg = config_with(**TINY, fitness={"guard": mode, "guard_tolerance": 1e-300, **NO_FOLD})
     a = _swimmers(cfg, make_evaluator)
     g, counts = guard(a, len(a.fitness), cfg, make_evaluator(cfg))
     changed = (g.case != a.case) | ~np.isclose(g.fitness, a.fitness, rtol=0, atol=0)
@@ -49,7 +53,7 @@ def test_a_tolerance_nothing_meets_guards_every_candidate_and_only_candidates(ma
 
 
 def test_a_loose_tolerance_changes_nothing(make_evaluator):
-    cfg = config_with(**TINY, fitness={"guard": "exclude", "guard_tolerance": 1e6})
+    cfg = config_with(**TINY, fitness={"guard": "exclude", "guard_tolerance": 1e6, **NO_FOLD})
     a = _swimmers(cfg, make_evaluator)
     g, counts = guard(a, len(a.fitness), cfg, make_evaluator(cfg))
     assert counts["guarded"] == 0 and counts["checked"] >= 1
@@ -71,7 +75,7 @@ def test_no_unchecked_swimmer_stays_a_candidate(make_evaluator):
     # candidates for parenthood: the mu best offspring and the elitists best of offspring and
     # re-evaluated parents (here the last 40 individuals play the parents). One round, or skipping
     # the parents, leaves swimmers that moved up when the ones above them were excluded.
-    cfg = config_with(**TINY, fitness={"guard": "exclude", "guard_tolerance": 1e-300})
+    cfg = config_with(**TINY, fitness={"guard": "exclude", "guard_tolerance": 1e-300, **NO_FOLD})
     a = _swimmers(cfg, make_evaluator)
     n_off = len(a.fitness) - 40
     swum = np.isin(a.case, SWIM_CASES)
@@ -81,3 +85,67 @@ def test_no_unchecked_swimmer_stays_a_candidate(make_evaluator):
                 np.argsort(g.fitness, kind="stable")[: cfg.es.elitists]]
     assert not np.isin(g.case[top], SWIM_CASES).any(), g.case[top]
     assert counts["guarded"] == (g.case == UNCONVERGED).sum() > cfg.es.mu + cfg.es.elitists
+
+
+# ------------------------------------------------------------------ the fold check
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize("run, generation, want", [
+    ("results/symmetry/symmetry/dev.maternal_x=mirrored_seed1.h5", 149, True),  # the 14-cell crescent
+    ("results/new-model-100/run-seed1.h5", 99, False)])                        # a 128-cell lens
+def test_folds_on_evolved_bodies(make_evaluator, run, generation, want):
+    from animat_cl import runfile
+    from animat_cl.guard import folds
+    from animat_cl.replay import load_individual
+
+    cfg, _ = runfile.read_config(ROOT / run)
+    ind = load_individual(ROOT / run, cfg, generation)
+    assert folds(ind.body, cfg, make_evaluator(cfg)) is want
+
+
+class RecordingSwims:
+    """Stands in for the evaluator: ``simulate`` gives two frames, the second one folded for the bodies
+    in ``fold`` (two ring cells swapped), and records which bodies it swam."""
+
+    def __init__(self, config, fold):
+        self.config, self.fold, self.swum = config, fold, []
+
+    def simulate(self, body, every):
+        self.swum.append(body)
+        second = body.positions.copy()
+        if any(body is b for b in self.fold):
+            r = body.ring
+            second[[r[0], r[2]]] = second[[r[2], r[0]]]
+        pos = np.stack([body.positions, second])
+        return SimpleNamespace(t=np.array([0.0, 1.0]), positions=pos, cpg=np.zeros((2, body.n_cpg, 2)),
+                               diverged=False)
+
+
+def test_the_fold_check_excludes_the_folding_candidates_and_only_them():
+    from animat_cl.fitness import FOLDED, Assessment
+    from animat_cl.gait import ring_crosses_itself
+    from animat_cl.synthetic import blob_body
+
+    cfg = config_with(**TINY, fitness={"guard": "off", "fold": "exclude"})  # mu 4, elitists 2
+    rng = np.random.default_rng(5)
+    bodies = [blob_body(rng, 30, 3) for _ in range(8)]
+    n = len(bodies)
+    fit = -np.arange(n, 0, -1, dtype=float)              # body 0 best (-8), body 7 worst (-1)
+    case = np.array(["swim"] * n, object)
+    case[1], fit[1] = "no_cpg", 0.0                        # not swum (fitness.no_motion): never checked
+    a = Assessment(fit, -fit, np.full(n, 30), case, 0.0, 0.0, 0.0, bodies)
+    ev = RecordingSwims(cfg, fold=[bodies[0], bodies[3], bodies[7]])
+    folded = RecordingSwims(cfg, fold=[bodies[0]]).simulate(bodies[0], 1).positions[1]
+    assert ring_crosses_itself(folded, bodies[0].ring) and not ring_crosses_itself(bodies[0].positions, bodies[0].ring)
+    g, counts = guard(a, n, cfg, ev)
+    # round 1: the 4 best offspring that swim are 0, 2, 3, 4 (1 does not swim); 0 and 3 fold, so
+    # round 2 takes 5 and 6 in; body 7 (it would fold) never becomes a candidate
+    assert [i for i in range(n) if g.case[i] == FOLDED] == [0, 3]
+    assert counts == {"checked": 6, "guarded": 0, "folded": 2}
+    assert sorted(bodies.index(b) for b in ev.swum) == [0, 2, 3, 4, 5, 6]
+    np.testing.assert_array_equal(g.fitness[[0, 3]], cfg.fitness.folded)
+    keep = [1, 2, 4, 5, 6, 7]
+    np.testing.assert_array_equal(g.fitness[keep], a.fitness[keep])
+    assert list(g.case[keep]) == list(a.case[keep])

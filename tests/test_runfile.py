@@ -600,7 +600,7 @@ def test_an_old_config_reads_back_with_the_old_behaviour(tmp_path, make_evaluato
     from animat_cl.config import LEGACY
 
     old = tiny_config(generations=3).replace(body={"stroke": "relative", "spring_local": 0.0, "min_area": 0.0},
-                                             es={"reevaluate": False}, fitness={"guard": "off"},
+                                             es={"reevaluate": False}, fitness={"guard": "off", "fold": "off"},
                                              swim={"precision": "float64"})
     assert {k: getattr(getattr(old, k.split(".")[0]), k.split(".")[1]) for k in LEGACY} == LEGACY
     ev = make_evaluator(old)
