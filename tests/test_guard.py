@@ -149,3 +149,22 @@ def test_the_fold_check_excludes_the_folding_candidates_and_only_them():
     keep = [1, 2, 4, 5, 6, 7]
     np.testing.assert_array_equal(g.fitness[keep], a.fitness[keep])
     assert list(g.case[keep]) == list(a.case[keep])
+
+
+def test_no_parent_of_a_run_folds(make_evaluator, tmp_path):
+    """The fold check's invariant on a real run: every parent was a checked candidate, so none folds
+    with its stored eval seed, though some offspring were excluded for folding along the way."""
+    from animat_cl import develop, runfile
+    from animat_cl.evolution import evolve
+    from animat_cl.fitness import CASES, build_body
+    from animat_cl.guard import folds
+
+    cfg = config_with(swim={"t_sim": 40.0}, es={"mu": 4, "lam": 16, "elitists": 2, "generations": 3})
+    ev = make_evaluator(cfg)
+    path = tmp_path / "run.h5"
+    evolve(path, cfg, 3, evaluator=ev)
+    assert (runfile.read_rows(path)["case"] == CASES.index("folded")).sum() > 0, "pick a seed where some fold"
+    parents = runfile.load_state(path).parents
+    bodies = [build_body(develop(g, cfg), cfg, int(s))[0] for g, s in zip(parents.genomes, parents.seed)]
+    assert all(b is not None for b in bodies)
+    assert not any(folds(b, cfg, ev) for b in bodies)
