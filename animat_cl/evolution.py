@@ -23,8 +23,7 @@ from .config import Config
 from .errors import RunFileError
 from .evaluator import Evaluator
 from .fitness import SWIM_CASES, assess
-from .guard import guard
-from .guard import is_on as guard_is_on
+from .guard import guard, is_on as guard_is_on
 
 
 def next_generation(state: es.ESState, config: Config, evaluator, workers: int = 1

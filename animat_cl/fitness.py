@@ -19,7 +19,8 @@ This module is the only home of the case names: ``classify`` decides the
 case of a built body, ``build_body`` adds the cell-count window before
 building, ``assess`` turns a swim that diverged into "diverged", the
 convergence guard (guard.py) marks a candidate whose distance is not
-converged in dt "unconverged" and one that folds through itself "folded", and ``case_fitness`` scores a case.  Everything else uses ``CASES`` and
+converged in dt "unconverged" and one that folds through itself "folded",
+and ``case_fitness`` scores a case.  Everything else uses ``CASES`` and
 ``SWIM_CASES``.
 """
 

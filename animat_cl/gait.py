@@ -81,21 +81,13 @@ def seed_swims(embryo, config, seeds, evaluator) -> SeedSwims:
     """Build ``embryo`` with each eval seed and swim it: the distances in one launch (as the run's),
     then each swim recorded (``replay.record_every`` frames) for its path, turning and gait."""
     from .analysis import phase_spread
-    from .fitness import SWIM_CASES, build_body
-    from .replay import phase_shifts, record_every, valid_frames
+    from .replay import build_and_swim, phase_shifts, record_every, valid_frames
 
     n = len(seeds)
-    out = {k: np.full(n, np.nan) for k in ("distance", "path", "turn", "late", "late_turn", "phase_spread")}
-    built = [build_body(embryo, config, int(s)) for s in seeds]
-    swim = [i for i, (_, case) in enumerate(built) if case in SWIM_CASES]
-    if not swim:
-        return SeedSwims(**out)
-    res = evaluator.evaluate([built[i][0] for i in swim])
-    out["distance"][swim] = np.where(res.diverged, np.nan, res.distance)
+    out = {k: np.full(n, np.nan) for k in ("path", "turn", "late", "late_turn", "phase_spread")}
+    built, out["distance"] = build_and_swim(embryo, config, seeds, evaluator)
     every = record_every(config.swim.n_steps)
-    for i in swim:
-        if not np.isfinite(out["distance"][i]):
-            continue
+    for i in np.flatnonzero(np.isfinite(out["distance"])):  # swum, not diverged
         fr = valid_frames(evaluator.simulate(built[i][0], every))
         rot = body_rotation(fr.positions)
         q = 3 * (len(fr.com) - 1) // 4  # the last quarter: the gait the swim settled into

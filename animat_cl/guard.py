@@ -19,7 +19,7 @@ converged whenever mu converged candidates exist.
 The fold check (``fitness.fold``) rides on the same candidate rounds: each
 candidate is swum once more at swim.dt with its frames recorded
 (``replay.record_every``), and one whose outer ring crosses itself in any
-frame (``gait.ring_crosses_itself``: the body folded through itself, which
+frame (``gait.ring_crossings``: the body folded through itself, which
 nothing in the swim forbids) becomes case "folded" (fitness
 ``fitness.folded``).  Evolution found small bodies that swim folded
 (docs/model.md, "Flat and folding bodies").

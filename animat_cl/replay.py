@@ -205,16 +205,26 @@ class Robust:
         return float(self.finite.max()) if len(self.finite) else math.nan
 
 
-def swim_seeds(genome, config: Config, seeds, evaluator, generation: int = -1) -> Robust:
-    """Develop ``genome`` once, build it with each eval seed and swim all bodies in one launch."""
-    seeds = np.asarray(seeds, np.uint64)
-    emb = develop(genome, config)
-    built = [build_body(emb, config, int(s)) for s in seeds]
+def build_and_swim(embryo, config: Config, seeds, evaluator) -> tuple[list, np.ndarray]:
+    """``embryo`` built with each eval seed, the swimmable bodies swum in one launch.
+
+    Returns ``(built, distances)``: ``built`` the ``fitness.build_body``
+    ``(body or None, case)`` of each seed, ``distances`` (N,) float64 (NaN:
+    not swimmable with that seed, or diverged).
+    """
+    built = [build_body(embryo, config, int(s)) for s in seeds]
     swim = [i for i, (b, case) in enumerate(built) if case in SWIM_CASES]
-    dist = np.full(len(seeds), np.nan)
+    dist = np.full(len(built), np.nan)
     if swim:
         res = evaluator.evaluate([built[i][0] for i in swim])
         dist[swim] = np.where(res.diverged, np.nan, res.distance)
+    return built, dist
+
+
+def swim_seeds(genome, config: Config, seeds, evaluator, generation: int = -1) -> Robust:
+    """Develop ``genome`` once, build it with each eval seed and swim all bodies in one launch."""
+    seeds = np.asarray(seeds, np.uint64)
+    built, dist = build_and_swim(develop(genome, config), config, seeds, evaluator)
     return Robust(generation, seeds, dist, built[0][1] if built else "")
 
 
