@@ -32,7 +32,7 @@ SCRATCH = {"semi-implicit-euler": (2, 2), "midpoint": (14, 8), "rk4": (14, 8)}
 # tests/test_kernel_args.py checks the table against the built kernel.
 KERNEL_ARGS = ("n_bodies", "n_steps", "record_every", "meta", "state", "cpg", "partner", "src", "L0", "out_len",
                "in_idx", "rc", "rp", "rn", "rh", "deg", "mcnt", "mcos", "msin", "real_matrix",
-               "fscr", "cscr", "gscr", "yscr", "com", "status", "rec")
+               "fscr", "cscr", "gscr", "yscr", "com", "status", "rec", "fold_every", "centre", "pscr", "fold")
 
 
 class DeviceError(UserError):
@@ -121,12 +121,17 @@ class SwimResult:
     diverged (n,) bool:    a non-finite state stopped the body
     steps    (n,) int64:   integrator steps completed
     seconds  float:        wall time of the launch (upload, run, download)
+    fold     (n,) int64:   with ``evaluate(..., fold_every=E)``: the first frame
+                           (every E steps from t = 0, as ``simulate(body, E)``
+                           records them) in which the outer ring crosses itself,
+                           -1 if none (kernels/fold.cl); None when not checked
     """
 
     distance: np.ndarray
     diverged: np.ndarray
     steps: np.ndarray
     seconds: float
+    fold: np.ndarray | None = None
 
 
 @dataclass
@@ -164,6 +169,7 @@ class Evaluator:
         self.program = cl.Program(self.context, src).build(options=self.build_options())
         self.kernel = self.program.swim
         self.is_cpu = bool(self.device.type & cl.device_type.CPU)
+        self.fold_check = bool(self.device.double_fp_config)  # kernels/fold.cl decides in double
         self.max_launch_bytes = None  # None: launch_budget() from the device
         self.last_launches = 0
 
@@ -176,6 +182,8 @@ class Evaluator:
             opts.append("-DUSE_FP64")
         if self.device.platform.name == POCL_PLATFORM:
             opts.append("-DANIMAT_BUILTIN_MATH")
+        if self.device.double_fp_config:
+            opts.append("-DFOLD_CHECK")
         opts += [f"-DM_{name.upper()}={i}" for i, name in enumerate(META)] + [f"-DMETA_LEN={len(META)}"]
         consts = {
             "STIFF": b.stiffness, "DAMP": b.damping, "SHORTF": b.rest_short / b.rest_normal - 1.0,
@@ -198,7 +206,7 @@ class Evaluator:
         opts += [f"-D{k}={float(v)!r}" for k, v in consts.items()]
         return opts + self.extra_options
 
-    def _run(self, batch: Batch, record_every: int):
+    def _run(self, batch: Batch, record_every: int, fold_every: int = 0):
         import pyopencl as cl
 
         mf = cl.mem_flags
@@ -227,6 +235,10 @@ class Evaluator:
         com = np.zeros(4 * n_bodies, real)
         status = np.zeros(2 * n_bodies, np.int32)
         com_d, status_d = scratch(len(com)), scratch(len(status), np.int32)
+        fold = np.zeros(n_bodies, np.int32)
+        fold_d = scratch(n_bodies, np.int32)
+        fold_t = np.float64 if self.fold_check else real
+        fold_every = fold_every if self.fold_check else 0
         args = dict(
             n_bodies=np.int32(n_bodies), n_steps=np.int32(n_steps), record_every=np.int32(record_every),
             meta=buf(batch.meta), state=state, cpg=cpg, partner=buf(batch.partner), src=buf(batch.src),
@@ -235,16 +247,19 @@ class Evaluator:
             mcnt=buf(batch.mat_count), mcos=buf(batch.mat_cos), msin=buf(batch.mat_sin),
             real_matrix=np.int32(batch.real_matrix), fscr=scratch(2 * batch.fs_size),
             cscr=scratch(cell_w * n_cells), gscr=scratch(cpg_w * n_cpg), yscr=scratch(2 * n_cpg + n_bodies),
-            com=com_d, status=status_d, rec=rec)
+            com=com_d, status=status_d, rec=rec, fold_every=np.int32(fold_every),
+            centre=buf(batch.centre.reshape(-1).astype(fold_t)),
+            pscr=scratch(2 * (batch.total("n_ring") + n_bodies) if fold_every else 1, fold_t), fold=fold_d)
         assert args.keys() == set(KERNEL_ARGS), "KERNEL_ARGS and the arguments bound here differ"
         local = (1,) if self.is_cpu else None
         self.kernel(self.queue, (n_bodies,), local, *(args[name] for name in KERNEL_ARGS))
         cl.enqueue_copy(self.queue, com, com_d)
         cl.enqueue_copy(self.queue, status, status_d)
+        cl.enqueue_copy(self.queue, fold, fold_d)
         if rec_size:
             cl.enqueue_copy(self.queue, rec_host, rec)
         self.queue.finish()
-        return com.reshape(n_bodies, 4).astype(np.float64), status.reshape(n_bodies, 2), rec_host
+        return com.reshape(n_bodies, 4).astype(np.float64), status.reshape(n_bodies, 2), rec_host, fold
 
     def body_bytes(self, body: Body) -> int:
         """Device memory one body needs in a launch, bytes (an upper estimate)."""
@@ -261,20 +276,30 @@ class Evaluator:
             return int(self.max_launch_bytes)
         return int(min(self.device.global_mem_size // 4, self.device.max_mem_alloc_size))
 
-    def evaluate(self, bodies: list[Body]) -> SwimResult:
+    def evaluate(self, bodies: list[Body], fold_every: int = 0) -> SwimResult:
         """Swim every body for t_sim; results in the given order.
 
         One launch for the whole list, unless its buffers would exceed
         ``launch_budget()``: then consecutive launches of as many bodies as
         fit, transparently (every body's result is the same either way).
+        ``fold_every`` > 0 (on a device with fp64, ``fold_check``): also the
+        fold check of every body in the frames ``simulate(body, fold_every)``
+        would record, decided exactly as ``gait.ring_crossings`` of them
+        (``SwimResult.fold``); it adds well under 1 % to the swim.
         """
+        if not isinstance(fold_every, (int, np.integer)) or fold_every < 0:
+            raise ValueError(f"evaluate: fold_every must be a non-negative integer, got {fold_every!r}")
+        if fold_every and not self.fold_check:
+            raise DeviceError(f"device {self.device_name} has no float64 support, which the in-kernel fold check "
+                              "needs; check folds with guard.folds instead")
         bodies = list(bodies)
         for i, b in enumerate(bodies):
             if not isinstance(b, Body):
                 raise ValueError(f"evaluate: item {i} is a {type(b).__name__}, not a Body")
         t0 = time.perf_counter()
         if not bodies:
-            return SwimResult(np.zeros(0), np.zeros(0, bool), np.zeros(0, np.int64), 0.0)
+            return SwimResult(np.zeros(0), np.zeros(0, bool), np.zeros(0, np.int64), 0.0,
+                              np.zeros(0, np.int64) if fold_every else None)
         # Largest first, so the last work-groups handed out are the short ones.
         order = np.argsort([-(b.n_cells + b.n_springs) for b in bodies], kind="stable")
         need = np.array([self.body_bytes(bodies[i]) for i in order])
@@ -289,15 +314,16 @@ class Evaluator:
             used += nb
         starts.append(len(order))
         dist, diverged, steps = (np.empty(len(order)), np.empty(len(order), bool), np.empty(len(order), np.int64))
+        fold = np.empty(len(order), np.int64)
         self.last_launches = len(starts) - 1
         for a, b in zip(starts[:-1], starts[1:]):
             idx = order[a:b]
-            com, status, _ = self._run(pack([bodies[i] for i in idx], self.config), 0)
+            com, status, _, fold[idx] = self._run(pack([bodies[i] for i in idx], self.config), 0, int(fold_every))
             d = np.hypot(com[:, 2] - com[:, 0], com[:, 3] - com[:, 1])
             bad = status[:, 1] != 0
             d[bad] = np.nan
             dist[idx], diverged[idx], steps[idx] = d, bad, status[:, 0]
-        return SwimResult(dist, diverged, steps, time.perf_counter() - t0)
+        return SwimResult(dist, diverged, steps, time.perf_counter() - t0, fold if fold_every else None)
 
     def simulate(self, body: Body, record_every: int = 10) -> Trajectory:
         """Swim one body, recording every ``record_every`` steps (t = 0 included)."""
@@ -306,7 +332,7 @@ class Evaluator:
         if not isinstance(record_every, (int, np.integer)) or record_every < 1:
             raise ValueError(f"simulate: record_every must be a positive integer, got {record_every!r}")
         batch = pack([body], self.config, record_every)
-        _, status, rec = self._run(batch, int(record_every))
+        _, status, rec, _ = self._run(batch, int(record_every))
         n, k = body.n_cells, body.n_cpg
         T = self.config.swim.n_steps // record_every + 1
         rec = rec[: T * 2 * (n + k)].astype(np.float64).reshape(T, 2 * (n + k))

@@ -58,7 +58,10 @@ class Assessment:
     not swum or diverged), n_cells int64, case (str, one of ``CASES``); and the
     wall time in seconds spent developing, building and swimming; ``bodies``
     (n,) the built bodies (None where none was built), kept for the
-    convergence guard (guard.py)."""
+    convergence guard (guard.py); ``fold`` (n,) int64, where the swim's
+    kernel made the fold check (``guard.kernel_fold_every``): the first
+    frame in which the body's outer ring crossed itself, -1 if none or not
+    swum; None when it was not made."""
 
     fitness: np.ndarray
     distance: np.ndarray
@@ -68,6 +71,7 @@ class Assessment:
     seconds_build: float
     seconds_swim: float
     bodies: list | None = None
+    fold: np.ndarray | None = None
 
     def case_shares(self) -> dict:
         return {c: float(np.mean(self.case == c)) if len(self.case) else 0.0 for c in CASES}
@@ -204,8 +208,15 @@ def assess(genomes: list[Genome], seeds, config: Config, evaluator, workers: int
     t2 = time.perf_counter()
     swim_idx = [i for i, c in enumerate(cases) if c in SWIM_CASES]
     distance = np.full(n, np.nan)
+    from .guard import kernel_fold_every  # guard.py imports this module
+
+    fold_every = kernel_fold_every(config, evaluator)
+    fold = np.full(n, -1, np.int64) if fold_every else None
     if swim_idx:
-        result = evaluator.evaluate([bodies[i] for i in swim_idx])
+        swum = [bodies[i] for i in swim_idx]
+        result = evaluator.evaluate(swum, fold_every=fold_every) if fold_every else evaluator.evaluate(swum)
+        if fold is not None:
+            fold[swim_idx] = result.fold
         for i, d, bad in zip(swim_idx, result.distance, result.diverged):
             if bad:
                 cases[i] = "diverged"
@@ -214,4 +225,4 @@ def assess(genomes: list[Genome], seeds, config: Config, evaluator, workers: int
     t3 = time.perf_counter()
     fitness = np.array([case_fitness(c, nc, d, config) for c, nc, d in zip(cases, n_cells, distance)])
     return Assessment(fitness, distance, n_cells, np.array(cases, dtype=object), t_dev, t_build, t3 - t2,
-                      bodies if keep_bodies else None)
+                      bodies if keep_bodies else None, fold)

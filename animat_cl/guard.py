@@ -16,13 +16,16 @@ are the ``es.elitists`` best of the pool and the ``es.mu`` best offspring,
 rechecked until the candidates no longer change, so the parents chosen are
 converged whenever mu converged candidates exist.
 
-The fold check (``fitness.fold``) rides on the same candidate rounds: each
-candidate is swum once more at swim.dt with its frames recorded
-(``replay.record_every``), and one whose outer ring crosses itself in any
-frame (``gait.ring_crossings``: the body folded through itself, which
-nothing in the swim forbids) becomes case "folded" (fitness
-``fitness.folded``).  Evolution found small bodies that swim folded
-(docs/model.md, "Flat and folding bodies").
+The fold check (``fitness.fold``) rides on the same candidate rounds: a
+candidate whose outer ring crosses itself in any frame of its swim at
+swim.dt (frames every ``replay.record_every`` steps; ``gait.ring_crossings``:
+the body folded through itself, which nothing in the swim forbids) becomes
+case "folded" (fitness ``fitness.folded``).  Evolution found small bodies
+that swim folded (docs/model.md, "Flat and folding bodies").  On a device
+with fp64 the swim kernel itself checks every body of the generation's
+launch (kernels/fold.cl, ``Assessment.fold``), deciding exactly as
+``ring_crossings``; elsewhere each candidate is swum once more with its
+frames recorded (``folds``), about 60 ms per 128-cell candidate.
 """
 
 from __future__ import annotations
@@ -64,6 +67,20 @@ def folds(body, config: Config, evaluator) -> bool:
 
     frames = valid_frames(evaluator.simulate(body, record_every(config.swim.n_steps))).positions
     return bool(ring_crossings(frames, body.ring).any())
+
+
+def kernel_fold_every(config: Config, evaluator) -> int:
+    """The ``fold_every`` for ``evaluator.evaluate`` that makes the fold check in the swim kernel, 0 for none.
+
+    Non-zero when ``fitness.fold`` is "exclude" and the evaluator's device can
+    (``Evaluator.fold_check``): the frames of ``folds``, every
+    ``replay.record_every(swim.n_steps)`` steps.
+    """
+    from .replay import record_every
+
+    if config.fitness.fold != "exclude" or not getattr(evaluator, "fold_check", False):
+        return 0
+    return record_every(config.swim.n_steps)
 
 
 def is_on(config: Config) -> bool:
@@ -109,10 +126,11 @@ def guard(a: Assessment, n_offspring: int, config: Config, evaluator) -> tuple[A
                 guarded += 1
         if f.fold == "exclude":
             for i in todo:
-                if case[i] in SWIM_CASES and folds(a.bodies[i], config, evaluator):
+                if case[i] in SWIM_CASES and (a.fold[i] >= 0 if a.fold is not None
+                                              else folds(a.bodies[i], config, evaluator)):
                     case[i] = FOLDED
                     fit[i] = case_fitness(FOLDED, a.n_cells[i], dist[i], config)
                     folded += 1
     out = Assessment(fit, dist, a.n_cells, case, a.seconds_develop, a.seconds_build,
-                     a.seconds_swim + time.perf_counter() - t0, a.bodies)
+                     a.seconds_swim + time.perf_counter() - t0, a.bodies, a.fold)
     return out, {"checked": int(checked.sum()), "guarded": guarded, "folded": folded}

@@ -27,6 +27,10 @@
  *             A and B (2k + 2k)
  *   yscr    muscle inputs [y_u | y_v | -1], 2k + 1 reals at 2*cpg_off + body
  *   rec     recorded frames [px | py | u | v], 2(n + k) reals each, at rec_off
+ *   pscr    fold-check scratch, 2(b + 1) fold_t at 2*(ring_off + body)
+ *   fold    per body: the first frame (every fold_every steps, as rec) in
+ *           which the outer ring crosses itself, -1 if none; fold_every 0:
+ *           not checked (fold.cl)
  *
  * Model constants arrive as -D options (animat_cl/evaluator.py), so the
  * compiler folds them.  Every loop over cells, springs or ring entries reads
@@ -36,6 +40,7 @@
 #include "body.h"
 #include "forces.cl"   /* muscle_inputs, forces */
 #include "cpg.cl"      /* cpg_rhs */
+#include "fold.cl"     /* ring_crosses (with -DFOLD_CHECK) */
 
 /* Mean of n coordinates: the centre of mass (Eq. 17 read as such).  Reference: swim (its com0). */
 static real centre_x(global const real *restrict px, int n)
@@ -72,7 +77,9 @@ __kernel void swim(const int n_bodies, const int n_steps, const int record_every
                    global real *restrict fscr, global real *restrict cscr,
                    global real *restrict gscr, global real *restrict yscr,
                    global real *restrict com, global int *restrict status,
-                   global real *restrict rec)
+                   global real *restrict rec, const int fold_every,
+                   global const fold_t *restrict centre, global fold_t *restrict pscr,
+                   global int *restrict fold)
 {
     const int id = get_global_id(0);
     if (id >= n_bodies)
@@ -121,10 +128,22 @@ __kernel void swim(const int n_bodies, const int n_steps, const int record_every
 
     com[4 * id + 0] = centre_x(x, n);
     com[4 * id + 1] = centre_x(x + n, n);
-    int bad = 0, step = 0;
+    int bad = 0, step = 0, fold_at = -1;
+    /* The next step whose frame the fold check tests, -1 for none. */
+    int fold_next = fold_every > 0 ? 0 : -1;
+#ifdef FOLD_CHECK
+#define CHECK_FOLD()                                                                      \
+    if (step == fold_next) {                                                              \
+        fold_next = ring_crosses(B.b, n, B.rc, B.rn, x, centre + 2 * id, pscr + 2 * (ro + id)) ? -1 : step + fold_every; \
+        fold_at = fold_next < 0 ? step / fold_every : -1;                                 \
+    }
+#else
+#define CHECK_FOLD()
+#endif
     for (; step < n_steps && !bad; ++step) {
         if (record_every > 0 && step % record_every == 0)
             record(rbuf + (step / record_every) * 2 * (n + k), x, c, n, k);
+        CHECK_FOLD()
 #ifdef INTEGRATOR_EULER
         /* Semi-implicit Euler, in the order fixed by MODEL.md section 6. */
         muscle_inputs(&B, c);
@@ -208,8 +227,11 @@ __kernel void swim(const int n_bodies, const int n_steps, const int record_every
     }
     if (!bad && record_every > 0 && step % record_every == 0)
         record(rbuf + (step / record_every) * 2 * (n + k), x, c, n, k);
+    if (!bad)
+        CHECK_FOLD()
     com[4 * id + 2] = centre_x(x, n);
     com[4 * id + 3] = centre_x(x + n, n);
     status[2 * id + 0] = step;
     status[2 * id + 1] = bad;
+    fold[id] = fold_at;
 }
