@@ -268,7 +268,9 @@ class Evaluator:
         cell_w, cpg_w = SCRATCH[self.config.swim.integrator]
         slots = 2 * s + b  # owned springs plus reactions and drags, padded below by a factor 2
         mat = k * k * (1 if not np.any(body.cpg_phase) else 2 * r)
-        return int(r * (n * (4 + cell_w) + k * (2 + cpg_w + 3)) + 2 * slots * (4 + 4 + r + 2 * r) + 16 * b + mat + 256)
+        fold = 8 * (2 * (b + 1) + 2) + 4  # the fold check's double scratch and centre, its answer
+        return int(r * (n * (4 + cell_w) + k * (2 + cpg_w + 3)) + 2 * slots * (4 + 4 + r + 2 * r) + 16 * b + mat
+                   + fold + 256)
 
     def launch_budget(self) -> int:
         """Bytes one launch may use: a quarter of the device memory, at most one allocation."""

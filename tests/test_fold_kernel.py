@@ -45,9 +45,11 @@ def _reference(ev, body, every):
     return int(np.argmax(crossed)) if crossed.any() else -1
 
 
+@pytest.mark.parametrize("precision", ["float64", "float32"])
 @pytest.mark.parametrize("path, n, t_sim", [(OLD_SEED4, 12, None), (LENSES, 4, 60.0), (CRESCENT, 6, 40.0)])
-def test_the_kernel_finds_the_first_folded_frame_of_ring_crossings(make_evaluator, path, n, t_sim):
-    cfg, bodies = _parents(path, n, **({"swim": {"t_sim": t_sim}} if t_sim else {}))
+def test_the_kernel_finds_the_first_folded_frame_of_ring_crossings(make_evaluator, path, n, t_sim, precision):
+    swim = {"precision": precision, **({"t_sim": t_sim} if t_sim else {})}
+    cfg, bodies = _parents(path, n, swim=swim)
     ev = make_evaluator(cfg)
     every = record_every(cfg.swim.n_steps)
     res = ev.evaluate(bodies, fold_every=every)
