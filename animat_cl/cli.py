@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import signal
 import sys
@@ -159,7 +160,16 @@ def _sweep(args) -> int:
     out = args.out or Path(args.spec).parent / Path(args.spec).stem
     if args.status:  # read the run files, start nothing
         runs, problems = sweep.plan(sweep.load_spec(args.spec)), []
-        print(sweep.format_table(sweep.status_rows(runs, out, problems)))
+        rows = sweep.status_rows(runs, out, problems)
+        print(sweep.format_table(rows))
+        unfinished = sum(r["generations"] < r["of"] for r in rows)
+        if unfinished:
+            workers = sweep.local_layout(args.workers, unfinished, sweep.default_workers())[0]
+            hours = sweep.wall_hours_left(rows, workers)
+            runs_left = f"{unfinished} run{'s' if unfinished > 1 else ''} unfinished"
+            print(f"{runs_left}: about {hours:.3g} hours of wall time left on {workers} worker"
+                  f"{'s' if workers > 1 else ''} (longest first, at each run's recent pace)"
+                  if not math.isnan(hours) else f"{runs_left}; not all have a pace yet")
         for msg in problems:
             print(f"animat-cl: {msg}", file=sys.stderr)
         return 1 if problems else 0

@@ -515,6 +515,7 @@ def test_status_reads_where_each_run_stands_and_starts_nothing(tmp_path, capsys,
         assert r["recent_s"] == float(np.median(t)) and r["hours_left"] == r["recent_s"] * (3 - len(t)) / 3600
     for r in rows:
         assert r["run"] in table and r["state"] in table
+    assert "3 runs unfinished; not all have a pace yet" in table  # the one not started has no pace
     assert not (out / runs[3].filename).exists() and not (out / filesafe.LOCKS).exists()
     assert filesafe.writer_pid(out / runs[2].filename) is None                 # released: nobody writes it now
 
@@ -546,3 +547,16 @@ def test_status_shows_an_unreadable_run_and_the_others(tmp_path, capsys):
     err = captured.err.strip().splitlines()
     assert len(err) == 1 and runs[1].filename in err[0]
     assert (out / runs[1].filename).read_bytes() == data[: len(data) // 2]    # left as it was
+
+
+def test_wall_hours_left_packs_the_unfinished_runs_longest_first():
+    def row(h, done=1, of=3):
+        return {"hours_left": h, "generations": done, "of": of}
+
+    rows = [row(3.0), row(5.0), row(0.0, done=3), row(4.0), row(3.0)]  # the finished one takes no worker
+    # 5 -> worker 0, 4 -> worker 1, 3 -> worker 1 (7), 3 -> worker 0 (8)
+    assert sweep.wall_hours_left(rows, 2) == 8.0
+    assert sweep.wall_hours_left(rows, 1) == 15.0
+    assert sweep.wall_hours_left(rows, 8) == 5.0
+    assert math.isnan(sweep.wall_hours_left(rows + [row(math.nan, done=0)], 2))  # a run with no pace yet
+    assert sweep.wall_hours_left([row(0.0, done=3)], 2) == 0.0

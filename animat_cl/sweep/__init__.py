@@ -21,10 +21,11 @@ from ..config import Config
 from .cluster import (INSTALL_HINT, RETRIES, Progress, SweepError, default_workers, import_distributed,
                       local_layout, longest_first, run_sweep)
 from .spec import Run, Spec, SpecError, load_spec, plan
-from .summary import POINTS, SUMMARY, format_table, point_rows, run_row, status_rows, write_csv
+from .summary import (POINTS, SUMMARY, format_table, point_rows, run_row, status_rows, wall_hours_left,
+                      write_csv)
 from .task import check_existing, config_diff, run_task
 
 __all__ = ["Config", "INSTALL_HINT", "POINTS", "Progress", "RETRIES", "Run", "SUMMARY", "Spec", "SpecError",
            "SweepError", "check_existing", "config_diff", "default_workers", "format_table", "import_distributed",
            "load_spec", "local_layout", "longest_first", "plan", "point_rows", "run_row", "run_sweep", "run_task",
-           "status_rows", "write_csv"]
+           "status_rows", "wall_hours_left", "write_csv"]

@@ -89,6 +89,24 @@ def status_rows(runs: list[Run], out_dir, problems: list | None = None) -> list[
     return out
 
 
+def wall_hours_left(rows: list[dict], workers: int) -> float:
+    """Hours of wall time the unfinished runs of ``status_rows`` need on ``workers`` side by side.
+
+    Each run takes its ``hours_left``; longest first, each to the worker
+    free first (as the sweep hands them out, ``longest_first``).  NaN when
+    an unfinished run has no pace yet (not started).  An estimate at the
+    runs' recent pace: a lone last run that gets more cores goes faster.
+    """
+    left = [r["hours_left"] for r in rows if r["generations"] < r["of"]]
+    if any(math.isnan(h) for h in left):
+        return math.nan
+    loads = [0.0] * max(1, workers)
+    for h in sorted(left, reverse=True):
+        i = loads.index(min(loads))
+        loads[i] += h
+    return max(loads)
+
+
 def point_rows(rows: list[dict], keys) -> list[dict]:
     """Per grid point: seeds, how many best parents swam, mean and std (ddof 1) of the last best distance
     and of the runs' robust means (the final best's many-seed mean, runfile.ROBUST_ATTRS)."""
