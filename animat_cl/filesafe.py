@@ -23,6 +23,7 @@ import glob
 import os
 import stat
 import threading
+import time
 import uuid
 from pathlib import Path
 
@@ -33,6 +34,9 @@ from .errors import RunFileError
 # and the temporary copy of that, ".<pid>-<8 hex>.tmp" more)
 MAX_NAME_BYTES = 200
 LOCKS = ".locks"
+# A refused lock is tried this many more times, this many seconds apart, before
+# the refusal: a ``writer_pid`` probe holds a shared lock for microseconds.
+PROBE_RETRIES, PROBE_WAIT_S = 5, 0.02
 # flock is not supported here: run unlocked (as before there was a lock)
 _NO_FLOCK = {errno.ENOLCK, errno.EOPNOTSUPP, errno.ENOTSUP, errno.EINVAL, errno.ENOSYS}
 
@@ -130,8 +134,9 @@ def writer_pid(path) -> str | None:
 
     A probe: a shared, non-blocking ``flock`` on the lock file, released at
     once.  It never creates the lock file or its folder and never waits; a
-    writer starting (``wait=False``) in the same microseconds would be
-    refused as if another writer held the file, and can simply be started again.
+    writer starting (``wait=False``) in the same microseconds finds the lock
+    taken and tries again ``PROBE_RETRIES`` times, ``PROBE_WAIT_S`` apart,
+    before it gives up, so a probe never turns a writer away.
     """
     try:
         import fcntl
@@ -162,6 +167,7 @@ def _acquire(real: Path, wait: bool, shown) -> int | None:
     except ImportError:  # not POSIX: unlocked
         return None
     lp = lock_path(real)
+    retries = PROBE_RETRIES
     while True:
         lp.parent.mkdir(exist_ok=True)
         try:
@@ -172,6 +178,10 @@ def _acquire(real: Path, wait: bool, shown) -> int | None:
             fcntl.flock(fd, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
         except BlockingIOError:
             os.close(fd)
+            if retries:  # perhaps only a probe (writer_pid): it lets go at once
+                retries -= 1
+                time.sleep(PROBE_WAIT_S)
+                continue
             try:
                 pid = lp.read_text().strip() or "?"
             except OSError:

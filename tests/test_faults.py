@@ -412,6 +412,31 @@ def test_the_sweep_waits_for_the_lock_and_nothing_is_left_behind(tmp_path):
     assert order == ["released", "got"]
 
 
+def test_a_probe_does_not_turn_a_writer_away_but_a_holder_does(tmp_path):
+    import fcntl
+
+    path = tmp_path / "run.h5"
+    lp = filesafe.lock_path(path)
+    lp.parent.mkdir()
+    lp.write_text("12345\n")
+    fd = os.open(lp, os.O_RDONLY)
+    fcntl.flock(fd, fcntl.LOCK_SH)  # as writer_pid's probe does, for a moment
+    probe = threading.Timer(filesafe.PROBE_WAIT_S * 1.5, os.close, [fd])
+    probe.start()
+    with filesafe.run_lock(path):  # wait=False: taken once the probe has let go
+        assert lp.read_text().strip() == str(os.getpid())
+    probe.join()
+    lp.parent.mkdir()
+    fd = os.open(lp, os.O_RDWR | os.O_CREAT)
+    fcntl.flock(fd, fcntl.LOCK_SH)  # held longer than all the retries
+    try:
+        with pytest.raises(RunFileError, match="being written by another process"):
+            with filesafe.run_lock(path):
+                pass
+    finally:
+        os.close(fd)
+
+
 def test_lock_release_removes_the_lock_file(tmp_path):
     path = tmp_path / "run.h5"
     with filesafe.run_lock(path):
