@@ -263,9 +263,9 @@ class FitnessConfig(_Section):
     unconverged: float = _f(0.0, "fitness of a candidate the guard found unconverged (as a body that does not move)")
     guard_tolerance: float = _f(0.02, "a candidate is unconverged when its distance's estimated relative error at "
                                 "swim.dt exceeds this", lo=0.0, lo_open=True)
-    fold: str = _f("exclude", "the fold check (guard.py, docs/model.md): each candidate for parenthood is swum again "
-                   "with its frames recorded; 'exclude': one whose outer ring crosses itself in any frame (the "
-                   "body folded through itself) becomes case 'folded' (fitness.folded); 'off': old runs",
+    fold: str = _f("exclude", "the fold check (guard.py, docs/model.md): 'exclude': a candidate for parenthood "
+                   "whose outer ring crosses itself in any recorded frame of its swim (the body folded through "
+                   "itself; checked in the swim kernel) becomes case 'folded' (fitness.folded); 'off': old runs",
                    choices=FOLDS)
     folded: float = _f(0.0, "fitness of a candidate that folded through itself (as a body that does not move)")
 
