@@ -124,3 +124,21 @@ def test_bad_fold_every_and_a_device_without_fp64_are_refused(make_evaluator):
         assert kernel_fold_every(cfg.replace(fitness={"fold": "exclude"}), ev) == 0
     finally:
         ev.fold_check = True
+
+
+def test_random_bodies_agree_with_the_reference_every_step(make_evaluator):
+    """Bodies of random genomes (odd rings: hanging cells visited twice, short rings), every step a frame."""
+    from animat_cl import Genome
+    from helpers import config_with
+
+    cfg = config_with(swim={"t_sim": 16.0}, body={"min_area": 0.0})
+    rng = np.random.default_rng(11)
+    bodies = []
+    while len(bodies) < 24:
+        body, _ = build_body(develop(Genome.random(rng, cfg), cfg), cfg, int(rng.integers(2**62)))
+        if body is not None:
+            bodies.append(body)
+    ev = make_evaluator(cfg)
+    res = ev.evaluate(bodies, fold_every=1)
+    np.testing.assert_array_equal(res.fold, [_reference(ev, b, 1) for b in bodies])
+    assert any(len(b.ring) != len(set(b.ring.tolist())) for b in bodies)  # a ring that visits a cell twice
