@@ -152,6 +152,19 @@ def _plot(args) -> int:
     return 0
 
 
+def sweep_log_line(ev: dict, clock: str) -> str | None:
+    """The ``sweep --log`` line of a progress event (``sweep.run_sweep``'s ``on_progress``), None for none."""
+    run, kind = ev.get("run", "?"), ev.get("event")
+    if kind == "start":
+        return f"{clock} {run}: started at generation {ev['generations_done']} of {ev['target']}"
+    if kind == "generation":
+        return (f"{clock} {run}: generation {ev['generation'] + 1} of {ev['target']} on disk, best distance "
+                f"{_num(ev['best_distance'])}, {ev.get('seconds', math.nan):.1f} s")
+    if kind == "finished":
+        return f"{clock} {run}: {ev['status']}" + (f" ({ev['error']})" if ev.get("error") else "")
+    return None
+
+
 def _sweep(args) -> int:
     from pathlib import Path
 
@@ -175,8 +188,16 @@ def _sweep(args) -> int:
         return 1 if problems else 0
     failed = None
     try:
+        def log(ev):
+            import time
+
+            line = sweep_log_line(ev, time.strftime("%Y-%m-%d %H:%M:%S"))
+            if line is not None:
+                print(line, flush=True)
+
         rows = sweep.run_sweep(args.spec, out, scheduler=args.scheduler, workers=args.workers, device=args.device,
-                               progress_bar=not args.quiet, dashboard_address=":8787")
+                               progress_bar=not args.quiet, dashboard_address=":8787",
+                               on_progress=log if args.log else None)
     except sweep.SweepError as e:  # some runs failed; the others are done and in the summary
         failed, rows = e, e.rows
     except (KeyboardInterrupt, _Interrupted):
@@ -280,6 +301,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", help="folder of the run files (default: next to the spec, named after it)")
     p.add_argument("--device", help="OpenCL device of every run (default: each worker's PYOPENCL_CTX or PoCL)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--log", action="store_true",
+                   help="a line on stdout for each run's start, each generation on disk and each run's end "
+                        "(time, run, generation, best distance, seconds): for a sweep in the background")
     p.add_argument("--status", action="store_true",
                    help="show where each run stands (generations, running or waiting, best) and exit; starts nothing")
     p.set_defaults(func=_sweep)

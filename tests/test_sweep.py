@@ -15,6 +15,7 @@ import faulthandler
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -231,13 +232,18 @@ def test_cli_sweep_on_its_own_local_cluster(tmp_path, capsys, monkeypatch):
         monkeypatch.delenv(var, raising=False)
     spec = write_spec(tmp_path, 'base = "base.toml"\nseeds = [7]\n', name="one.toml")
     with hang_guard():
-        assert main(["sweep", str(spec), "--workers", "2", "--out", str(tmp_path / "runs")]) == 0
+        assert main(["sweep", str(spec), "--workers", "2", "--out", str(tmp_path / "runs"), "--log"]) == 0
     cores = str(sweep.default_workers())  # one run left: one worker, PoCL on every core
     assert [(m["n_workers"], m["env"]) for m in made] == [
         (1, {"POCL_MAX_PTHREAD_COUNT": cores, "POCL_CPU_MAX_CU_NUM": cores})]
     captured = capsys.readouterr()
     assert "Traceback" not in captured.err and "1/1" in captured.err  # the progress bar
-    lines = captured.out.splitlines()
+    log = [line for line in captured.out.splitlines() if re.match(r"\d{4}-\d\d-\d\d \d\d:\d\d:\d\d seed7: ", line)]
+    best = runfile.read_info(tmp_path / "runs" / "seed7.h5").history["best_distance"]
+    assert [line[20:] for line in log[:1] + log[-1:]] == ["seed7: started at generation 0 of 3", "seed7: done"]
+    assert [line[20:].rsplit(", ", 1)[0] for line in log[1:-1]] == [
+        f"seed7: generation {g + 1} of 3 on disk, best distance {best[g]:.4g}" for g in range(3)]
+    lines = captured.out.splitlines()[len(log):]
     assert lines[0].split() == ["run", "seed", "generations", "best_distance", "best_fitness", "robust_mean", "robust_sd",
                                 "robust_seeds", "robust_generation", "seconds"]
     assert lines[2].split()[:3] == ["seed7.h5", "7", "3"]
@@ -560,3 +566,19 @@ def test_wall_hours_left_packs_the_unfinished_runs_longest_first():
     assert sweep.wall_hours_left(rows, 8) == 5.0
     assert math.isnan(sweep.wall_hours_left(rows + [row(math.nan, done=0)], 2))  # a run with no pace yet
     assert sweep.wall_hours_left([row(0.0, done=3)], 2) == 0.0
+
+
+def test_sweep_log_lines_by_hand():
+    from animat_cl.cli import sweep_log_line
+
+    t = "2026-12-18 17:00:00"
+    assert sweep_log_line({"event": "start", "run": "seed4", "generations_done": 26, "target": 1000}, t) == \
+        "2026-12-18 17:00:00 seed4: started at generation 26 of 1000"
+    assert sweep_log_line({"event": "generation", "run": "seed4", "generation": 26, "target": 1000,
+                           "best_distance": 21.98312, "seconds": 61.04}, t) == \
+        "2026-12-18 17:00:00 seed4: generation 27 of 1000 on disk, best distance 21.98, 61.0 s"
+    assert sweep_log_line({"event": "generation", "run": "s", "generation": 0, "target": 1,
+                           "best_distance": float("nan"), "seconds": 1.0}, t).endswith("best distance nan, 1.0 s")
+    assert sweep_log_line({"event": "finished", "run": "s", "status": "failed", "error": "boom"}, t) == \
+        "2026-12-18 17:00:00 s: failed (boom)"
+    assert sweep_log_line({"event": "other"}, t) is None

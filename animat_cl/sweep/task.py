@@ -78,7 +78,7 @@ def run_task(path: str, run: Run, device=None, topic=None) -> dict:
 
         def on_generation(g, stats):
             _emit(topic, {"event": "generation", "run": run.name, "generation": int(g), "target": target,
-                          "best_distance": stats["best_distance"]})
+                          "best_distance": stats["best_distance"], "seconds": stats["seconds_total"]})
 
         if start is None:
             done = evolve(path, run.config, run.seed, device=device, on_generation=on_generation)
