@@ -129,13 +129,17 @@ __kernel void swim(const int n_bodies, const int n_steps, const int record_every
     com[4 * id + 0] = centre_x(x, n);
     com[4 * id + 1] = centre_x(x + n, n);
     int bad = 0, step = 0, fold_at = -1;
-    /* The next step whose frame the fold check tests, -1 for none. */
+    /* The next step whose frame the fold check tests, -1 for none (after
+     * the first crossing, or without the check).  A macro, not a function
+     * taking &B: B must not escape (fold.cl, ring_crosses). */
     int fold_next = fold_every > 0 ? 0 : -1;
 #ifdef FOLD_CHECK
-#define CHECK_FOLD()                                                                      \
-    if (step == fold_next) {                                                              \
-        fold_next = ring_crosses(B.b, n, B.rc, B.rn, x, centre + 2 * id, pscr + 2 * (ro + id)) ? -1 : step + fold_every; \
-        fold_at = fold_next < 0 ? step / fold_every : -1;                                 \
+#define CHECK_FOLD()                                                                  \
+    if (step == fold_next) {                                                          \
+        const int crossed = ring_crosses(B.b, n, B.rc, B.rn, x, centre + 2 * id,      \
+                                         pscr + 2 * (ro + id));                       \
+        fold_next = crossed ? -1 : step + fold_every;                                 \
+        fold_at = crossed ? step / fold_every : -1;                                   \
     }
 #else
 #define CHECK_FOLD()
