@@ -19,7 +19,9 @@
 7. ``bench/seed_spread.py`` of every run's last best (its gaits under the 30
    robust seeds, and what of their spread the links and the phases explain)
    into OUT/gaits.md.
-8. Writes OUT/gallery.md: the README's gallery of these figures, to paste in.
+8. ``bench/size_distance.py`` of every run (how far the offspring of each
+   size swam) into OUT/sizes.md.
+9. Writes OUT/gallery.md: the README's gallery of these figures, to paste in.
 """
 
 from __future__ import annotations
@@ -85,6 +87,10 @@ def main() -> int:
                             check=True, capture_output=True, text=True).stdout
     (out / "gaits.md").write_text(spread[spread.index("| run |"):])
     print(f"gaits: {out / 'gaits.md'}")
+    sizes = subprocess.run([sys.executable, str(ROOT / "bench" / "size_distance.py"), *map(str, runs), "--markdown"],
+                           check=True, capture_output=True, text=True).stdout
+    (out / "sizes.md").write_text(sizes[sizes.index("| run |"):])
+    print(f"distance by body size: {out / 'sizes.md'}")
     (out / "gallery.md").write_text(gallery(out, best, runs, means, gens))
     print(f"README gallery: {out / 'gallery.md'}")
     return 0
