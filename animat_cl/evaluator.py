@@ -162,6 +162,7 @@ class Evaluator:
         if self.fp64 and not self.device.double_fp_config:
             raise DeviceError(f"device {self.device_name} has no float64 support; use swim.precision = 'float32'")
         self.real = np.float64 if self.fp64 else np.float32
+        self.fold_check = bool(self.device.double_fp_config)  # kernels/fold.cl decides in double
         self.queue = cl.CommandQueue(self.context)
         self.extra_options = list(extra_options)  # e.g. bench/generation.py's -DBENCH_NO_* cost split
         self.kernels = Path(kernels) if kernels is not None else kernel_dir()
@@ -169,7 +170,6 @@ class Evaluator:
         self.program = cl.Program(self.context, src).build(options=self.build_options())
         self.kernel = self.program.swim
         self.is_cpu = bool(self.device.type & cl.device_type.CPU)
-        self.fold_check = bool(self.device.double_fp_config)  # kernels/fold.cl decides in double
         self.max_launch_bytes = None  # None: launch_budget() from the device
         self.last_launches = 0
 
@@ -182,7 +182,7 @@ class Evaluator:
             opts.append("-DUSE_FP64")
         if self.device.platform.name == POCL_PLATFORM:
             opts.append("-DANIMAT_BUILTIN_MATH")
-        if self.device.double_fp_config:
+        if self.fold_check:
             opts.append("-DFOLD_CHECK")
         opts += [f"-DM_{name.upper()}={i}" for i, name in enumerate(META)] + [f"-DMETA_LEN={len(META)}"]
         consts = {
@@ -237,8 +237,7 @@ class Evaluator:
         com_d, status_d = scratch(len(com)), scratch(len(status), np.int32)
         fold = np.zeros(n_bodies, np.int32)
         fold_d = scratch(n_bodies, np.int32)
-        fold_t = np.float64 if self.fold_check else real
-        fold_every = fold_every if self.fold_check else 0
+        fold_t = np.float64 if self.fold_check else real  # evaluate refuses fold_every without fold_check
         args = dict(
             n_bodies=np.int32(n_bodies), n_steps=np.int32(n_steps), record_every=np.int32(record_every),
             meta=buf(batch.meta), state=state, cpg=cpg, partner=buf(batch.partner), src=buf(batch.src),
