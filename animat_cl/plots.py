@@ -112,7 +112,8 @@ def plot_fitness(infos: list, path: Path) -> Path:
         h, c = info.history, f"C{i % 10}"
         g = np.arange(info.generations_done)
         mk = {"marker": "o", "markersize": 3} if len(g) <= 30 else {}
-        label = f"{info.path.stem} (seed {info.seed})"
+        stem = info.path.stem  # a sweep's files are named by their seed already
+        label = stem if stem == f"seed{info.seed}" else f"{stem} (seed {info.seed})"
         med = np.where(np.isfinite(h["median_fitness"]), h["median_fitness"], np.nan)
         a.plot(g, h["best_fitness"], color=c, label=label, **mk)
         a.plot(g, med, color=c, ls="--", lw=1, alpha=0.8)

@@ -57,6 +57,9 @@ def test_finish_makes_the_figures_the_analysis_and_the_table(runs, tmp_path):
     sizes = (out / "sizes.md").read_text().splitlines()  # distance by cell count, one row per run
     assert sizes[0].startswith("| run | 10-14 |") and sorted(line.split(" | ")[0] for line in sizes[2:]) == \
         ["| seed1", "| seed2"]
+    bests = (out / "bests.md").read_text().splitlines()  # development, symmetry, contacts: one row per run
+    assert bests[0].startswith("| run | generation |") and sorted(line.split(" | ")[:2] for line in bests[2:]) == \
+        [["| seed1.h5", "2"], ["| seed2.h5", "2"]]
     links = re.findall(r"!\[[^]]*\]\(([^)]+)\)", (out / "gallery.md").read_text())
     assert len(links) == 10 and all(Path(x).is_file() for x in links)  # outside the repository: absolute paths
     means = [last_robust(p)[0] for p in runs]

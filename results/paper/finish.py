@@ -21,7 +21,10 @@
    into OUT/gaits.md.
 8. ``bench/size_distance.py`` of every run (how far the offspring of each
    size swam) into OUT/sizes.md.
-9. Writes OUT/gallery.md: the README's gallery of these figures, to paste in.
+9. ``bench/last_bests.py`` of every run (cells made and died in the last
+   best's development, its symmetry, how close its cells come as it swims)
+   into OUT/bests.md.
+10. Writes OUT/gallery.md: the README's gallery of these figures, to paste in.
 """
 
 from __future__ import annotations
@@ -91,6 +94,10 @@ def main() -> int:
                            check=True, capture_output=True, text=True).stdout
     (out / "sizes.md").write_text(sizes[sizes.index("| run |"):])
     print(f"distance by body size: {out / 'sizes.md'}")
+    made = subprocess.run([sys.executable, str(ROOT / "bench" / "last_bests.py"), *map(str, runs), "--markdown"],
+                          check=True, capture_output=True, text=True).stdout
+    (out / "bests.md").write_text(made[made.index("| run |"):])
+    print(f"what the last bests are made of: {out / 'bests.md'}")
     (out / "gallery.md").write_text(gallery(out, best, runs, means, gens))
     print(f"README gallery: {out / 'gallery.md'}")
     return 0
