@@ -11,7 +11,8 @@ the generation since which all of them are (``elongated_since``; None when
 the last is not), the same along the principal axes (the ``_straight``
 keys, ``analysis.shape``), that last best's cells and CPGs, its
 rear flare and whether that makes a tail-fin-like triangle (``tailfin``:
-the end that trails in its recorded swim), and the seconds per generation
+the end that trails in its recorded swim), the share of the sampled bests
+with such a flare at either end (``fin_end_share``), and the seconds per generation
 (the mean over the run, and the median of its last ``RECENT``).
 
     python bench/reproduction.py results/paper/paper/seed*.h5 [--seeds 30] [--every 1] [--markdown]
@@ -32,7 +33,7 @@ from animat_cl import Evaluator, runfile
 from animat_cl.analysis import shape
 from animat_cl.midline import bent_shape
 from animat_cl.replay import last_robust, load_individual
-from animat_cl.tailfin import FIN_RATIO, rear_flare_of
+from animat_cl.tailfin import FIN_RATIO, flares, rear_flare_of
 
 # the paper's final best distances of its runs 1-4 (1000 generations), beside our seeds 1-4
 PAPER = {1: 53.9, 2: 82.3, 3: 53.5, 4: 62.2}
@@ -44,14 +45,18 @@ def elongated(aspect: float, cells_across: float) -> bool:
     return aspect > ELONGATED and cells_across >= 2
 
 
-def elongation(path, config, done: int, every: int) -> dict:
-    """The bests of generations 0, every, 2 every, ... (and the last): the first elongated one (generation,
-    aspect), the share of them elongated, and the generation from which every one is (None: the last is not).
+def sampled_bests(path, config, done: int, every: int) -> tuple[list, list]:
+    """Generations 0, every, 2 every, ... and the last, and their stored bests' bodies (None: no body)."""
+    gens = sorted(set(range(0, done, every)) | {done - 1})
+    return gens, [load_individual(path, config, g).body for g in gens]
+
+
+def elongation(gens: list, bodies: list, config) -> dict:
+    """Of the sampled bests: the first elongated one (generation, aspect), the share of them elongated,
+    and the generation from which every one is (None: the last is not).
 
     Measured along each body's midline (``midline.bent_shape``); the ``_straight`` keys the same along
     its principal axes (``analysis.shape``), which count a bent strip as short and wide."""
-    gens = sorted(set(range(0, done, every)) | {done - 1})
-    bodies = [load_individual(path, config, g).body for g in gens]  # developed once, measured both ways
     out = {}
     for key, measure in (("", lambda b: bent_shape(b.positions)),
                          ("_straight", lambda b: shape(b, config.body.rest_normal))):
@@ -71,6 +76,22 @@ def elongation(path, config, done: int, every: int) -> dict:
     return out
 
 
+def fin_ends(gens: list, bodies: list) -> dict:
+    """Of the sampled bests: the share with a tail-fin-like flare (``FIN_RATIO``) at either end of
+    their midline (no swim: the end that trails is not asked), and the largest such flare and its
+    generation.  Bodies too short to measure count as not flared."""
+    ends = []
+    for g, body in zip(gens, bodies):
+        f = flares(body.positions) if body is not None and body.n_cells >= 2 else None
+        m = max((x for x in (f.plus, f.minus) if np.isfinite(x)), default=np.nan) if f else np.nan
+        ends.append((m, g))
+    finned = [m >= FIN_RATIO for m, _ in ends if np.isfinite(m)]
+    largest = max(((m, g) for m, g in ends if np.isfinite(m)), default=(np.nan, None))
+    return {"fin_end_share": round(sum(finned) / len(ends), 3),
+            "largest_end_flare": None if np.isnan(largest[0]) else round(float(largest[0]), 2),
+            "largest_end_flare_generation": largest[1]}
+
+
 def row(path, n_seeds: int, every: int) -> dict:
     info = runfile.read_info(path)
     config, done = info.config, info.generations_done
@@ -78,7 +99,8 @@ def row(path, n_seeds: int, every: int) -> dict:
     ind = load_individual(path, config, last)
     evaluator = Evaluator(config)
     mean, sd, seeds = last_robust(path, n_seeds, evaluator)
-    el = elongation(path, config, done, every)
+    gens, bodies = sampled_bests(path, config, done, every)  # developed once for every measure
+    el = {**elongation(gens, bodies, config), **fin_ends(gens, bodies)}
     s = shape(ind.body, config.body.rest_normal) if ind.body is not None else None
     bent = bent_shape(ind.body.positions) if ind.body is not None else None
     flare = rear_flare_of(ind, config, evaluator)
@@ -113,7 +135,7 @@ def main():
     if args.markdown:
         print("\n| run | paper: final best (gen 999) | ours: generations done | stored best | 30 seeds: mean ± sd "
               "| first elongated (gen; share of generations) | cells | CPGs | length / width along the midline "
-              "(along the straight axes) | rear flare (tail fin) "
+              "(along the straight axes) | rear flare (tail fin; sampled bests with a fin-like end) "
               f"| s per generation: mean (median of the last {RECENT}) |")
         print("|---|---|---|---|---|---|---|---|---|---|---|")
         for r in rows:
@@ -123,7 +145,7 @@ def main():
             print(f"| seed {r['seed']} | {paper} | {r['generations_done']} | {r['stored_best_distance']:.2f} | "
                   f"{r['robust_mean']:.2f} ± {r['robust_sd']:.2f} | {elongated} | "
                   f"{r['cells']} | {r['cpgs']} | {r['last_aspect']} ({r['last_aspect_straight']}) | {r['rear_flare']} "
-                  f"({'yes' if r['tail_fin'] else 'no'}) | {r['seconds_per_generation']:.1f} "
+                  f"({'yes' if r['tail_fin'] else 'no'}; {100 * r['fin_end_share']:.0f} %) | {r['seconds_per_generation']:.1f} "
                   f"({r['seconds_per_generation_recent_median']:.1f}) |")
 
 
