@@ -2,16 +2,13 @@
 
 from __future__ import annotations
 
-import importlib.util
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from animat_cl.gait import body_rotation, gaits, path_length
-
-ROOT = Path(__file__).resolve().parents[1]
+from helpers import load_bench
 
 
 def rotate(points: np.ndarray, angle: float) -> np.ndarray:
@@ -53,10 +50,7 @@ def test_gaits_split_at_the_widest_gap():
 
 
 def load_seed_spread():
-    spec = importlib.util.spec_from_file_location("bench_seed_spread", ROOT / "bench" / "seed_spread.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_bench("seed_spread")
 
 
 def test_anova_shares_by_hand():

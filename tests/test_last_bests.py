@@ -2,29 +2,18 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from animat_cl import Config, Genome, develop
-
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def load_bench():
-    spec = importlib.util.spec_from_file_location("bench_last_bests", ROOT / "bench" / "last_bests.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+from helpers import load_bench
 
 
 @pytest.mark.parametrize("seed", range(6))
 def test_cells_made_less_cells_died_is_the_embryo(seed):
     config = Config()
     embryo = develop(Genome.random(np.random.default_rng(seed), config), config, record=True)
-    made, died = load_bench().development_counts(embryo)
+    made, died = load_bench("last_bests").development_counts(embryo)
     assert made >= 1 and 0 <= died <= made
     assert made - died == len(embryo.positions)
 
@@ -32,12 +21,12 @@ def test_cells_made_less_cells_died_is_the_embryo(seed):
 def test_closest_approach_by_hand():
     # three cells on a line at x = 0, 1, 3, then at 0, 1.5, 2; only 0-1 is a spring
     frames = np.array([[[0, 0], [1, 0], [3, 0]], [[0, 0], [1.5, 0], [2, 0]]], float)
-    unlinked, linked = load_bench().closest_approach(frames, np.array([[0, 1]]))
+    unlinked, linked = load_bench("last_bests").closest_approach(frames, np.array([[0, 1]]))
     assert linked == pytest.approx(1.0)       # 0-1 in the first frame
     assert unlinked == pytest.approx(0.5)     # 1-2 in the second (0-2 is 2 at the least)
 
 
 def test_closest_approach_without_unlinked_pairs_is_nan():
     frames = np.array([[[0, 0], [1, 0]]], float)
-    unlinked, linked = load_bench().closest_approach(frames, np.array([[1, 0]]))
+    unlinked, linked = load_bench("last_bests").closest_approach(frames, np.array([[1, 0]]))
     assert np.isnan(unlinked) and linked == pytest.approx(1.0)

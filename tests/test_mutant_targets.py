@@ -11,11 +11,11 @@ the bench.
 from __future__ import annotations
 
 import ast
-import importlib.util
 import sys
 from pathlib import Path
 
 import pytest
+from helpers import load_bench
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -24,9 +24,7 @@ def load_mutants():
     bench = str(ROOT / "bench")
     sys.path.insert(0, bench)  # as when run as a script: mutant_list.py beside it
     try:
-        spec = importlib.util.spec_from_file_location("bench_mutants", ROOT / "bench" / "mutants.py")
-        mod = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(mod)
+        mod = load_bench("mutants")
     finally:
         sys.path.remove(bench)  # bench/ has generation.py, swim.py, ...: keep them out of other tests' imports
     return mod

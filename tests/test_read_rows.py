@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import subprocess
 import sys
 from pathlib import Path
@@ -15,7 +14,7 @@ from animat_cl.errors import RunFileError
 from animat_cl.fitness import CASES, SWIM_CASES
 from animat_cl.evolution import evolve
 
-from helpers import needs_device
+from helpers import load_bench, needs_device
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = {"es": {"mu": 4, "lam": 8, "generations": 3}, "swim": {"t_sim": 8.0}, "dev": {"steps": 7}}
@@ -53,9 +52,7 @@ def test_a_truncated_file_is_refused(run, tmp_path):
 
 @needs_device
 def test_cell_counts_bins_add_up_to_the_whole_search(run):
-    spec = importlib.util.spec_from_file_location("bench_cell_counts", ROOT / "bench" / "cell_counts.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = load_bench("cell_counts")
     rows = runfile.read_rows(run)
     edges = [0, 10, 50, 128, 129, 10**6]  # every cell count falls in one bin
     r = mod.by_size(run, edges)

@@ -2,23 +2,13 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from test_tailfin import FISH, ROD, arc, lattice
-
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def load_bench():
-    spec = importlib.util.spec_from_file_location("bench_reproduction", ROOT / "bench" / "reproduction.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+from helpers import load_bench
 
 
 def body(positions):
@@ -30,11 +20,11 @@ def test_fin_end_share_counts_the_fish_only():
     # and a generation without a body: one of four has a fin-like end
     gens = [0, 5, 10, 15]
     bodies = [body(lattice(ROD)), body(lattice(FISH)), body(arc(ROD, 6.0)), None]
-    out = load_bench().fin_ends(gens, bodies)
+    out = load_bench("reproduction").fin_ends(gens, bodies)
     assert out["fin_end_share"] == pytest.approx(0.25)
     assert out["largest_end_flare"] == pytest.approx(7 / 3, abs=0.005) and out["largest_end_flare_generation"] == 5
 
 
 def test_fin_end_share_without_any_body():
-    out = load_bench().fin_ends([0, 1], [None, body(np.zeros((1, 2)))])
+    out = load_bench("reproduction").fin_ends([0, 1], [None, body(np.zeros((1, 2)))])
     assert out == {"fin_end_share": 0.0, "largest_end_flare": None, "largest_end_flare_generation": None}

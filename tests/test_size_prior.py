@@ -2,27 +2,17 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 
 from animat_cl import Config
 from animat_cl.synthetic import blob_body
+from helpers import load_bench
 
-ROOT = Path(__file__).resolve().parents[1]
 SHORT = {"swim": {"t_sim": 16.0}}
 
 
-def load_bench():
-    spec = importlib.util.spec_from_file_location("bench_size_prior", ROOT / "bench" / "size_prior.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def test_blobs_are_counted_once_in_their_bins(make_evaluator):
-    bench = load_bench()
+    bench = load_bench("size_prior")
     ev = make_evaluator(Config().replace(**SHORT))
     sizes, per = [12, 24, 64], 3
     cells, dist, (folded, unconverged) = bench.from_blobs(ev, sizes, per, 2.5, np.random.default_rng(0))
@@ -38,7 +28,7 @@ def test_blobs_are_counted_once_in_their_bins(make_evaluator):
 
 
 def test_kept_leaves_out_a_folded_and_an_unconverged_swim(make_evaluator):
-    bench = load_bench()
+    bench = load_bench("size_prior")
     ev = make_evaluator(Config().replace(**SHORT))
     rng = np.random.default_rng(1)
     bodies = [blob_body(rng, 20, 6, muscles="ring") for _ in range(3)]

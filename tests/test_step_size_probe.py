@@ -7,21 +7,14 @@ mutations and eval seeds from the probe's generator, which this checks.
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 
 from animat_cl import Config, Genome, es
-
-ROOT = Path(__file__).resolve().parents[1]
+from helpers import load_bench
 
 
 def load_probe():
-    spec = importlib.util.spec_from_file_location("bench_probe", ROOT / "bench" / "step_size_probe.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_bench("step_size_probe")
 
 
 def parents_state(config, n=6, seed=3):
