@@ -64,6 +64,11 @@ def principal_axes(positions: np.ndarray) -> np.ndarray:
     return vecs[:, ::-1].T  # eigh sorts ascending
 
 
+def cell_spacing(positions: np.ndarray) -> float:
+    """Median nearest-neighbour distance of cell positions (n, 2), n >= 2 (the slices' thickness here)."""
+    return float(np.median(cKDTree(positions).query(positions, k=2)[0][:, 1]))
+
+
 def cells_across(along: np.ndarray, spacing: float) -> float:
     """Median number of cells in slices across ``along`` (n,), each ``spacing`` thick (``Shape.cells_across``)."""
     counts = np.bincount(np.floor((along - along.min()) / max(spacing, 1e-12)).astype(np.int64))
@@ -75,7 +80,7 @@ def shape(body: Body, rest_normal: float = 2.0) -> Shape:
     p = body.positions - body.positions.mean(axis=0)
     proj = p @ principal_axes(body.positions).T                      # (n, 2) along, across
     extent = proj.max(axis=0) - proj.min(axis=0)
-    spacing = float(np.median(cKDTree(p).query(p, k=2)[0][:, 1])) if len(p) > 1 else 1.0
+    spacing = cell_spacing(p) if len(p) > 1 else 1.0
     lengths = body.spring_lengths()
     longest = float(lengths.max()) if len(lengths) else 0.0
     return Shape(float(extent[0]), float(extent[1]), cells_across(proj[:, 0], spacing), longest,

@@ -15,9 +15,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
-from .analysis import cells_across, principal_axes
+from .analysis import cell_spacing, cells_across, principal_axes
 
 MIDLINE_DEGREE = 2     # the midline: a parabola in the principal-axis frame; 0 = the straight axis
 MIDLINE_POINTS = 257   # vertices of the polyline the cells are projected on (exactly, onto its segments)
@@ -77,5 +76,5 @@ def bent_shape(positions: np.ndarray, degree: int = MIDLINE_DEGREE) -> BentShape
         raise ValueError(f"bent_shape: expected (n, 2) positions with n >= 2, got shape {p.shape}")
     q = (p - p.mean(axis=0)) @ principal_axes(p).T
     along, across = midline_coordinates(q, degree)
-    spacing = float(np.median(cKDTree(p).query(p, k=2)[0][:, 1]))
+    spacing = cell_spacing(p)
     return BentShape(float(np.ptp(along)), float(np.ptp(across)), cells_across(along, spacing))

@@ -29,9 +29,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
-from .analysis import principal_axes
+from .analysis import cell_spacing, principal_axes
 from .midline import MIDLINE_DEGREE, midline_coordinates
 from .replay import Individual, trajectory, valid_frames
 
@@ -88,7 +87,7 @@ def flares(positions: np.ndarray, degree: int = MIDLINE_DEGREE) -> Flares:
         raise ValueError(f"flares: expected (n, 2) positions with n >= 2, got shape {p.shape}")
     axes = principal_axes(p)
     q = (p - p.mean(axis=0)) @ axes.T
-    spacing = float(np.median(cKDTree(p).query(p, k=2)[0][:, 1]))
+    spacing = cell_spacing(p)
     if not spacing > 0:
         raise ValueError("flares: cells at one point (zero nearest-neighbour spacing)")
     w = _slice_widths(*midline_coordinates(q, degree), spacing)
