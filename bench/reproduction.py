@@ -46,9 +46,9 @@ def elongated(aspect: float, cells_across: float) -> bool:
 
 
 def sampled_bests(path, config, done: int, every: int) -> tuple[list, list]:
-    """Generations 0, every, 2 every, ... and the last, and their stored bests' bodies (None: no body)."""
+    """Generations 0, every, 2 every, ... and the last, and their stored bests (``replay.Individual``)."""
     gens = sorted(set(range(0, done, every)) | {done - 1})
-    return gens, [load_individual(path, config, g).body for g in gens]
+    return gens, [load_individual(path, config, g) for g in gens]
 
 
 def elongation(gens: list, bodies: list, config) -> dict:
@@ -96,10 +96,10 @@ def row(path, n_seeds: int, every: int) -> dict:
     info = runfile.read_info(path)
     config, done = info.config, info.generations_done
     last = done - 1
-    ind = load_individual(path, config, last)
     evaluator = Evaluator(config)
     mean, sd, seeds = last_robust(path, n_seeds, evaluator)
-    gens, bodies = sampled_bests(path, config, done, every)  # developed once for every measure
+    gens, inds = sampled_bests(path, config, done, every)  # developed once for every measure
+    bodies, ind = [i.body for i in inds], inds[-1]          # the last generation is always sampled
     el = {**elongation(gens, bodies, config), **fin_ends(gens, bodies)}
     s = shape(ind.body, config.body.rest_normal) if ind.body is not None else None
     bent = bent_shape(ind.body.positions) if ind.body is not None else None
