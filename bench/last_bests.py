@@ -27,6 +27,7 @@ import os
 import platform
 
 import numpy as np
+from scipy.spatial.distance import pdist
 
 from animat_cl import Evaluator, develop, runfile
 from animat_cl.analysis import body_symmetry
@@ -49,16 +50,19 @@ def closest_approach(frames: np.ndarray, springs: np.ndarray) -> tuple[float, fl
     n = frames.shape[1]
     linked = np.zeros((n, n), bool)
     linked[springs[:, 0], springs[:, 1]] = linked[springs[:, 1], springs[:, 0]] = True
-    upper = np.triu(np.ones((n, n), bool), 1)
-    i, j = np.nonzero(upper & ~linked)
-    li, lj = np.nonzero(upper & linked)
-    d = lambda a, b: (np.linalg.norm(frames[:, a] - frames[:, b], axis=-1).min() if len(a) else np.nan)
-    return float(d(i, j)), float(d(li, lj))
+    linked = linked[np.triu_indices(n, 1)]          # in pdist's order of the pairs
+    unlinked_min = linked_min = np.inf
+    for frame in frames:                             # one frame at a time: n^2 / 2 distances, not T times that
+        d = pdist(frame)
+        unlinked_min = min(unlinked_min, d[~linked].min(initial=np.inf))
+        linked_min = min(linked_min, d[linked].min(initial=np.inf))
+    nan_if_none = lambda x: float(x) if np.isfinite(x) else np.nan
+    return nan_if_none(unlinked_min), nan_if_none(linked_min)
 
 
 def measure(path, generation: int | None = None) -> dict:
-    config, _ = runfile.read_config(path)
     info = runfile.read_info(path)
+    config = info.config
     g = info.generations_done - 1 if generation is None else generation
     genome, seed, _, distance = runfile.read_best(path, g)
     embryo = develop(genome, config, record=True)
