@@ -49,6 +49,12 @@ def run(cmd: list[str]) -> None:
     subprocess.run(cmd, check=True)
 
 
+def bench(script: str, runs: list, *args: str) -> str:
+    """What ``bench/<script>.py RUNS... ARGS... --markdown`` prints (its JSON lines, then its table)."""
+    return subprocess.run([sys.executable, str(ROOT / "bench" / f"{script}.py"), *map(str, runs), *args, "--markdown"],
+                          check=True, capture_output=True, text=True).stdout
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", nargs="*", type=Path, help="run files (default: the sweep's)")
@@ -80,24 +86,16 @@ def main() -> int:
     run(cli + ["plot", str(best), *[str(p) for p in runs if p != best], "--out", str(out),
                "--generations", ",".join(map(str, gens))])
     run(cli + ["analyze", str(best), "--out", str(out / "analysis")])
-    table = subprocess.run([sys.executable, str(ROOT / "bench" / "reproduction.py"), *map(str, runs),
-                            "--every", "5", "--markdown"], check=True, capture_output=True, text=True).stdout
+    table = bench("reproduction", runs, "--every", "5")
     print(table, end="")
-    md = table[table.index("| run |"):] if "| run |" in table else table
-    (out / "table.md").write_text(md)
+    (out / "table.md").write_text(table[table.index("| run |"):] if "| run |" in table else table)
     print(f"table: {out / 'table.md'}")
-    spread = subprocess.run([sys.executable, str(ROOT / "bench" / "seed_spread.py"), *map(str, runs), "--markdown"],
-                            check=True, capture_output=True, text=True).stdout
-    (out / "gaits.md").write_text(spread[spread.index("| run |"):])
-    print(f"gaits: {out / 'gaits.md'}")
-    sizes = subprocess.run([sys.executable, str(ROOT / "bench" / "size_distance.py"), *map(str, runs), "--markdown"],
-                           check=True, capture_output=True, text=True).stdout
-    (out / "sizes.md").write_text(sizes[sizes.index("| run |"):])
-    print(f"distance by body size: {out / 'sizes.md'}")
-    made = subprocess.run([sys.executable, str(ROOT / "bench" / "last_bests.py"), *map(str, runs), "--markdown"],
-                          check=True, capture_output=True, text=True).stdout
-    (out / "bests.md").write_text(made[made.index("| run |"):])
-    print(f"what the last bests are made of: {out / 'bests.md'}")
+    for script, name, what in (("seed_spread", "gaits.md", "gaits"),
+                               ("size_distance", "sizes.md", "distance by body size"),
+                               ("last_bests", "bests.md", "what the last bests are made of")):
+        text = bench(script, runs)
+        (out / name).write_text(text[text.index("| run |"):])
+        print(f"{what}: {out / name}")
     (out / "gallery.md").write_text(gallery(out, best, runs, means, gens))
     print(f"README gallery: {out / 'gallery.md'}")
     return 0
