@@ -31,7 +31,8 @@ static double side(const double px, const double py, const double qx, const doub
 
 /* 1 when the ring of b entries (cells rc, next cells rn) crosses itself at
  * positions x = [px | py] of n cells (kernel numbering) about the centre
- * (centre[0], centre[1]).  P = [X | Y], 2(b + 1) doubles of scratch: ring
+ * (centre[0], centre[1]); element i of x is x[i * stride + lane] (stride 1,
+ * lane 0: one body per work-item; stride VW: lane `lane` of a lane group).  P = [X | Y], 2(b + 1) doubles of scratch: ring
  * point r and, at r = b, the first again, so that segment j is P[j] ->
  * P[j + 1] and the inner loop reads contiguously and vectorises (no early
  * exit: it ORs every pair in).  Not inlined, and given plain values rather
@@ -40,6 +41,7 @@ static double side(const double px, const double py, const double qx, const doub
  * every inner loop).  Reference: ring_crossings. */
 __attribute__((noinline)) static int ring_crosses(const int b, const int n, global const int *restrict rc,
                                                   global const int *restrict rn, global const real *restrict x,
+                                                  const int stride, const int lane,
                                                   global const fold_t *restrict centre, global fold_t *restrict P)
 {
 #pragma OPENCL FP_CONTRACT OFF
@@ -48,8 +50,8 @@ __attribute__((noinline)) static int ring_crosses(const int b, const int n, glob
     const double cx = centre[0], cy = centre[1];
     global double *restrict X = P, *restrict Y = P + b + 1;
     for (int r = 0; r < b; ++r) {
-        X[r] = (double)x[rc[r]] + cx;
-        Y[r] = (double)x[n + rc[r]] + cy;
+        X[r] = (double)x[rc[r] * stride + lane] + cx;
+        Y[r] = (double)x[(n + rc[r]) * stride + lane] + cy;
     }
     X[b] = X[0];
     Y[b] = Y[0];

@@ -77,6 +77,9 @@ class SwimConfig(_Section):
     drag_n: float = _f(2.5, "normal drag coefficient lambda_N of Eq. (12)", lo=0.0)
     precision: str = _f("float32", "floating-point type of the OpenCL kernel; float64 for the runs made before "
                         "issue 11's float32 default (docs/model.md, 'Swim precision')", choices=PRECISIONS)
+    lanes: int = _f(8, "bodies with the same spring and ring tables swum in the SIMD lanes of one work-item "
+                    "(4, 8 or 16; 0: one body per work-item); results are bit for bit the same either way "
+                    "(docs/performance.md, 'Lane groups')", choices=(0, 4, 8, 16))
 
     @property
     def n_steps(self) -> int:

@@ -16,6 +16,7 @@ import numpy as np
 from animat_cl.config import Config
 from animat_cl.swim.body import Body
 from animat_cl.swim.device import POCL_PLATFORM, DeviceError, choose_context, device_label, kernel_dir
+from animat_cl.swim import lanes
 from animat_cl.swim.pack import META, Batch, pack
 
 # Explicit Runge-Kutta schemes whose stage s+1 is taken at y + A[s+1] dt k_s.
@@ -27,7 +28,7 @@ TABLEAUS = {
 SCRATCH = {"semi-implicit-euler": (2, 2), "midpoint": (14, 8), "rk4": (14, 8)}
 # The swim kernel's arguments in order; _run binds them by these names, and
 # tests/swim/test_kernel_args.py checks the table against the built kernel.
-KERNEL_ARGS = ("n_bodies", "n_steps", "record_every", "meta", "state", "cpg", "partner", "src", "L0", "out_len",
+KERNEL_ARGS = ("n_units", "n_steps", "record_every", "units", "meta", "state", "cpg", "partner", "src", "L0", "out_len",
                "in_idx", "rc", "rp", "rn", "rh", "deg", "mcnt", "mcos", "msin", "real_matrix",
                "fscr", "cscr", "gscr", "yscr", "com", "status", "rec", "fold_every", "centre", "pscr", "fold")
 
@@ -103,6 +104,8 @@ class Evaluator:
             opts.append("-DANIMAT_BUILTIN_MATH")
         if self.fold_check:
             opts.append("-DFOLD_CHECK")
+        if w.lanes:
+            opts.append(f"-DVW={w.lanes}")
         opts += [f"-DM_{name.upper()}={i}" for i, name in enumerate(META)] + [f"-DMETA_LEN={len(META)}"]
         consts = {
             "STIFF": b.stiffness, "DAMP": b.damping, "SHORTF": b.rest_short / b.rest_normal - 1.0,
@@ -125,7 +128,8 @@ class Evaluator:
         opts += [f"-D{k}={float(v)!r}" for k, v in consts.items()]
         return opts + self.extra_options
 
-    def _run(self, batch: Batch, record_every: int, fold_every: int = 0):
+    def _run(self, batch: Batch, record_every: int, fold_every: int = 0, unit_table=None):
+        """One launch; ``unit_table`` (U, 2) from ``lanes.units`` (default: one body per work-item)."""
         import pyopencl as cl
 
         mf = cl.mem_flags
@@ -157,9 +161,12 @@ class Evaluator:
         fold = np.zeros(n_bodies, np.int32)
         fold_d = scratch(n_bodies, np.int32)
         fold_t = np.float64 if self.fold_check else real  # evaluate refuses fold_every without fold_check
+        if unit_table is None:
+            unit_table = np.column_stack([np.arange(n_bodies), np.ones(n_bodies, np.int64)])
+        unit_table = np.asarray(unit_table, np.int32)
         args = dict(
-            n_bodies=np.int32(n_bodies), n_steps=np.int32(n_steps), record_every=np.int32(record_every),
-            meta=buf(batch.meta), state=state, cpg=cpg, partner=buf(batch.partner), src=buf(batch.src),
+            n_units=np.int32(len(unit_table)), n_steps=np.int32(n_steps), record_every=np.int32(record_every),
+            units=buf(unit_table), meta=buf(batch.meta), state=state, cpg=cpg, partner=buf(batch.partner), src=buf(batch.src),
             L0=buf(batch.rest), out_len=buf(batch.out_len), in_idx=buf(batch.in_idx), rc=buf(batch.ring_c),
             rp=buf(batch.ring_p), rn=buf(batch.ring_n), rh=buf(batch.ring_hang), deg=buf(batch.cpg_degree),
             mcnt=buf(batch.mat_count), mcos=buf(batch.mat_cos), msin=buf(batch.mat_sin),
@@ -170,7 +177,7 @@ class Evaluator:
             pscr=scratch(2 * (batch.total("n_ring") + n_bodies) if fold_every else 1, fold_t), fold=fold_d)
         assert args.keys() == set(KERNEL_ARGS), "KERNEL_ARGS and the arguments bound here differ"
         local = (1,) if self.is_cpu else None
-        self.kernel(self.queue, (n_bodies,), local, *(args[name] for name in KERNEL_ARGS))
+        self.kernel(self.queue, (len(unit_table),), local, *(args[name] for name in KERNEL_ARGS))
         cl.enqueue_copy(self.queue, com, com_d)
         cl.enqueue_copy(self.queue, status, status_d)
         cl.enqueue_copy(self.queue, fold, fold_d)
@@ -238,12 +245,26 @@ class Evaluator:
         self.last_launches = len(starts) - 1
         for a, b in zip(starts[:-1], starts[1:]):
             idx = order[a:b]
-            com, status, _, fold[idx] = self._run(pack([bodies[i] for i in idx], self.config), 0, int(fold_every))
+            com, status, fold_l = self._swim_launch([bodies[i] for i in idx], int(fold_every))
+            fold[idx] = fold_l
             d = np.hypot(com[:, 2] - com[:, 0], com[:, 3] - com[:, 1])
             bad = status[:, 1] != 0
             d[bad] = np.nan
             dist[idx], diverged[idx], steps[idx] = d, bad, status[:, 0]
         return SwimResult(dist, diverged, steps, time.perf_counter() - t0, fold if fold_every else None)
+
+    def _swim_launch(self, chunk: list[Body], fold_every: int):
+        """One launch of ``chunk``, lane groups formed as ``swim.lanes`` says; rows in ``chunk``'s order."""
+        width = self.config.swim.lanes
+        perm, n_grouped = lanes.plan(chunk, width)
+        batch = pack([chunk[i] for i in perm], self.config)
+        table = lanes.units(batch, n_grouped, width) if width else None
+        if table is not None:
+            batch = lanes.interleave(batch, table, width)
+        com, status, _, fold = self._run(batch, 0, fold_every, table)
+        back = np.empty_like(perm)
+        back[perm] = np.arange(len(perm))
+        return com[back], status[back], fold[back]
 
     def simulate(self, body: Body, record_every: int = 10) -> Trajectory:
         """Swim one body, recording every ``record_every`` steps (t = 0 included)."""
