@@ -32,9 +32,7 @@ static double side(const double px, const double py, const double qx, const doub
 /* 1 when the ring of b entries (cells rc, next cells rn) crosses itself at
  * positions x = [px | py] of n cells (kernel numbering) about the centre
  * (centre[0], centre[1]); element i of x is x[i * stride + lane] (stride 1,
- * lane 0: one body per work-item; stride VW: lane `lane` of a lane group),
- * entry r of rc and rn is rc[r * rstride + lane] (rstride 1: the tables of
- * one body, or shared by a clone group, lane ignored; VW: a padded group's).  P = [X | Y], 2(b + 1) doubles of scratch: ring
+ * lane 0: one body per work-item; stride VW: lane `lane` of a lane group).  P = [X | Y], 2(b + 1) doubles of scratch: ring
  * point r and, at r = b, the first again, so that segment j is P[j] ->
  * P[j + 1] and the inner loop reads contiguously and vectorises (no early
  * exit: it ORs every pair in).  Not inlined, and given plain values rather
@@ -42,8 +40,8 @@ static double side(const double px, const double py, const double qx, const doub
  * whole swim 1.4x slower (the struct escapes, so its fields are reloaded in
  * every inner loop).  Reference: ring_crossings. */
 __attribute__((noinline)) static int ring_crosses(const int b, const int n, global const int *restrict rc,
-                                                  global const int *restrict rn, const int rstride,
-                                                  global const real *restrict x, const int stride, const int lane,
+                                                  global const int *restrict rn, global const real *restrict x,
+                                                  const int stride, const int lane,
                                                   global const fold_t *restrict centre, global fold_t *restrict P)
 {
 #pragma OPENCL FP_CONTRACT OFF
@@ -52,18 +50,17 @@ __attribute__((noinline)) static int ring_crosses(const int b, const int n, glob
     const double cx = centre[0], cy = centre[1];
     global double *restrict X = P, *restrict Y = P + b + 1;
     for (int r = 0; r < b; ++r) {
-        const int cell = rc[r * rstride + lane * (rstride > 1)];
-        X[r] = (double)x[cell * stride + lane] + cx;
-        Y[r] = (double)x[(n + cell) * stride + lane] + cy;
+        X[r] = (double)x[rc[r] * stride + lane] + cx;
+        Y[r] = (double)x[(n + rc[r]) * stride + lane] + cy;
     }
     X[b] = X[0];
     Y[b] = Y[0];
     int hit = 0;
     for (int i = 0; i + 2 < b && !hit; ++i) {
-        const int a0 = rc[i * rstride + lane * (rstride > 1)], a1 = rn[i * rstride + lane * (rstride > 1)];
+        const int a0 = rc[i], a1 = rn[i];
         const double ax = X[i], ay = Y[i], bx = X[i + 1], by = Y[i + 1];
         for (int j = i + 2; j < b; ++j) {
-            const int c0 = rc[j * rstride + lane * (rstride > 1)], c1 = rn[j * rstride + lane * (rstride > 1)];
+            const int c0 = rc[j], c1 = rn[j];
             const int share = (c0 == a0) | (c0 == a1) | (c1 == a0) | (c1 == a1);
             const double qx = X[j], qy = Y[j], sx = X[j + 1], sy = Y[j + 1];
             const int cross = (side(qx, qy, sx, sy, ax, ay) * side(qx, qy, sx, sy, bx, by) < 0.0)

@@ -1,10 +1,9 @@
 /* The swim of a whole batch of bodies in one launch, the whole time loop
  * inside each work-item (docs/model.md, "The swim"; paper Eqs. 1-2 and
- * 10-16).  A work-item swims one unit (units[3u .. 3u + 2]: its meta row,
- * its first body and its kind, UNIT_* of animat_cl/swim/lanes.py): one body,
- * or, built with -DVW, a lane group of VW bodies in the SIMD lanes of one
- * work-item: clones (consecutive bodies with the same spring and ring tables)
- * or a padded group (kernels/lanes.h, animat_cl/swim/lanes.py).  The numpy
+ * 10-16).  A work-item swims one unit (units[2u], units[2u + 1]: its first
+ * body and its lanes): one body, or, built with -DVW, a lane group of VW
+ * consecutive bodies with the same spring and ring tables in the SIMD lanes
+ * of one work-item (kernels/lanes.h, animat_cl/swim/lanes.py).  The numpy
  * reference of every device function is named beside it
  * (animat_cl/swim/reference.py); tests/swim/test_kernel_vs_reference.py holds
  * the two together.
@@ -33,7 +32,7 @@
  *             Euler (CPG_W 2): [du | dv]
  *             RK    (CPG_W 8): [du | dv], the running sum (2k), stage buffers
  *             A and B (2k + 2k)
- *   yscr    muscle inputs [y_u | y_v | -1], 2k + 1 reals at y_off
+ *   yscr    muscle inputs [y_u | y_v | -1], 2k + 1 reals at 2*cpg_off + body
  *   rec     recorded frames [px | py | u | v], 2(n + k) reals each, at rec_off
  *   pscr    fold-check scratch, 2(b + 1) fold_t at 2*(ring_off + body)
  *   fold    per body: the first frame (every fold_every steps, as rec) in
@@ -59,8 +58,7 @@
 #undef LANE_OF
 
 #ifdef VW
-/* VW bodies per work-item, in the lanes of vector types: clone groups, then
- * padded groups (LANE_TABLES: per-lane tables). */
+/* VW bodies per work-item, in the lanes of vector types. */
 #include "vector.h"
 #define LW VW
 #define LANE_OF(v, l) ((v)[l])
@@ -68,12 +66,6 @@
 #include "forces.cl"
 #include "cpg.cl"
 #include "unit.h"
-#define LANE_TABLES
-#include "lanes.h"
-#include "forces.cl"
-#include "cpg.cl"
-#include "unit.h"
-#undef LANE_TABLES
 #undef LW
 #undef LANE_OF
 #endif
@@ -103,16 +95,12 @@ __kernel void swim(const int n_units, const int n_steps, const int record_every,
     const int u = get_global_id(0);
     if (u >= n_units)
         return;
-    const int row = units[3 * u], id = units[3 * u + 1], kind = units[3 * u + 2];
+    const int id = units[2 * u];
 #ifdef VW
-    if (kind == UNIT_CLONES) {
-        swim_unit_lanes(row, id, UNIT_ARGS);
-        return;
-    }
-    if (kind == UNIT_PADDED) {
-        swim_unit_padded(row, id, UNIT_ARGS);
+    if (units[2 * u + 1] > 1) {
+        swim_unit_lanes(id, UNIT_ARGS);
         return;
     }
 #endif
-    swim_unit_one(row, id, UNIT_ARGS);
+    swim_unit_one(id, UNIT_ARGS);
 }

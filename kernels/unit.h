@@ -1,43 +1,31 @@
 /* The whole swim of one unit: one body (LW == 1) or a lane group of VW bodies
- * (LW == VW: clones or padded), t_sim / dt steps of the integrator, stopped at the first
+ * (LW == VW), t_sim / dt steps of the integrator, stopped at the first
  * non-finite state (a lane group stops when all its lanes have; a lane that
  * went non-finite before is neither recorded nor fold-checked again, as the
  * one-body code, which stops there).  Included by kernels/swim.cl once per
  * lane width (kernels/lanes.h); the layouts are swim.cl's header.
  * Reference: swim, step (animat_cl/swim/reference.py). */
 
-/* Mean of each lane's n_lane first coordinates of n: the centre of mass (Eq. 17
- * read as such).  Reference: swim (its com0). */
-static V LANE(centre_x)(global const real *restrict px, int n, VI n_lane)
+/* Mean of n coordinates: the centre of mass (Eq. 17 read as such).  Reference: swim (its com0). */
+static V LANE(centre_x)(global const real *restrict px, int n)
 {
     V acc = R(0);
-#ifdef LANE_TABLES
-    for (int i = 0; i < n; ++i)
-        acc = INT_MASK((intv)i < n_lane) ? acc + LD(px, i) : acc;
-    return acc / __builtin_convertvector(n_lane, realv);
-#else
     for (int i = 0; i < n; ++i)
         acc += LD(px, i);
     return acc / (real)n;
-#endif
 }
 
-/* One recorded frame [px | py | u | v] of lane `lane`, whose body has nl cells
- * and kl CPGs of the unit's n and k.  Reference: swim (its records). */
+/* One recorded frame [px | py | u | v] of lane `lane`.  Reference: swim (its records). */
 static void LANE(record)(global real *restrict rec, global const real *restrict x, global const real *restrict c,
-                         int nl, int kl, int n, int k, int lane)
+                         int n, int k, int lane)
 {
-    for (int i = 0; i < nl; ++i)
+    for (int i = 0; i < 2 * n; ++i)
         rec[i] = x[EL(i) + lane];
-    for (int i = 0; i < nl; ++i)
-        rec[nl + i] = x[EL(n + i) + lane];
-    for (int i = 0; i < kl; ++i)
-        rec[2 * nl + i] = c[EL(i) + lane];
-    for (int i = 0; i < kl; ++i)
-        rec[2 * nl + kl + i] = c[EL(k + i) + lane];
+    for (int i = 0; i < 2 * k; ++i)
+        rec[2 * n + i] = c[EL(i) + lane];
 }
 
-static void LANE(swim_unit)(const int row, const int id, const int n_steps, const int record_every,
+static void LANE(swim_unit)(const int id, const int n_steps, const int record_every,
                             global const int *restrict meta,
                             global real *restrict state, global real *restrict cpg,
                             global const int *restrict partner, global const int *restrict src,
@@ -55,12 +43,9 @@ static void LANE(swim_unit)(const int row, const int id, const int n_steps, cons
                             global const fold_t *restrict centre, global fold_t *restrict pscr,
                             global int *restrict fold)
 {
-    /* Meta row `row` holds the unit's counts (a padded group's largest) and
-     * where its tables and blocks start: the body's own row, a clone group's
-     * first body's (its bodies are consecutive in the batch), or a padded
-     * group's row after the bodies' (animat_cl/swim/lanes.py).  The outputs
-     * are bodies id, id + 1, ...; their own rows give their counts. */
-    global const int *m = meta + row * META_LEN;
+    /* The shared tables and the blocks of the per-body arrays start at the
+     * unit's first body: a lane group's bodies are consecutive in the batch. */
+    global const int *m = meta + id * META_LEN;
     const int co = m[M_CELL_OFF], ko = m[M_CPG_OFF], mo = m[M_MAT_OFF];
     const int oo = m[M_OUT_OFF];
     body_t B;
@@ -85,7 +70,7 @@ static void LANE(swim_unit)(const int row, const int id, const int n_steps, cons
     B.msin = msin + mo;
     B.real_matrix = real_matrix;
     B.f = fscr + 2 * m[M_FS_OFF];
-    B.y = yscr + m[M_Y_OFF];
+    B.y = yscr + 2 * ko + id;
     ST(B.f, B.m - 1, R(0));       /* the in-table's padding entry */
     ST(B.f, 2 * B.m - 1, R(0));
 #if defined(BENCH_NO_SPRINGS) || defined(BENCH_NO_DRAG)
@@ -101,15 +86,8 @@ static void LANE(swim_unit)(const int row, const int id, const int n_steps, cons
     global real *restrict g = gscr + CPG_W * ko;
     ST(B.y, 2 * k, R(-1));
 
-    int nl[LW], kl[LW];  /* each lane's own cell and CPG counts */
-    VI n_lane;
-    for (int l = 0; l < LW; ++l) {
-        nl[l] = meta[(id + l) * META_LEN + M_N_CELLS];
-        kl[l] = meta[(id + l) * META_LEN + M_N_CPG];
-        SET_VI(n_lane, l, nl[l]);
-    }
     {
-        const V cx = LANE(centre_x)(x, n, n_lane), cy = LANE(centre_x)(x + EL(n), n, n_lane);
+        const V cx = LANE(centre_x)(x, n), cy = LANE(centre_x)(x + EL(n), n);
         for (int l = 0; l < LW; ++l) {
             com[4 * (id + l) + 0] = LANE_OF(cx, l);
             com[4 * (id + l) + 1] = LANE_OF(cy, l);
@@ -130,8 +108,7 @@ static void LANE(swim_unit)(const int row, const int id, const int n_steps, cons
 #ifdef FOLD_CHECK
 #define CHECK_FOLD(l)                                                                               \
     if (step == fold_next[l]) {                                                                     \
-        const int crossed = ring_crosses(meta[(id + l) * META_LEN + M_N_RING], n, B.rc, B.rn, TX(1), x, \
-                                         LW, l, centre + 2 * (id + l),                                 \
+        const int crossed = ring_crosses(B.b, n, B.rc, B.rn, x, LW, l, centre + 2 * (id + l),       \
                                          pscr + 2 * (meta[(id + l) * META_LEN + M_RING_OFF] + id + l)); \
         fold_next[l] = crossed ? -1 : step + fold_every;                                            \
         fold_at[l] = crossed ? step / fold_every : -1;                                              \
@@ -139,13 +116,13 @@ static void LANE(swim_unit)(const int row, const int id, const int n_steps, cons
 #else
 #define CHECK_FOLD(l)
 #endif
-#define REC(l) (rec + meta[(id + l) * META_LEN + M_REC_OFF] + (step / record_every) * 2 * (nl[l] + kl[l]))
+#define REC(l) (rec + meta[(id + l) * META_LEN + M_REC_OFF] + (step / record_every) * 2 * (n + k))
     for (; step < n_steps && !ALL_BAD(bad); ++step) {
         for (int l = 0; l < LW; ++l) {
             if (LANE_OF(bad, l))
                 continue;
             if (record_every > 0 && step % record_every == 0)
-                LANE(record)(REC(l), x, c, nl[l], kl[l], n, k, l);
+                LANE(record)(REC(l), x, c, n, k, l);
             CHECK_FOLD(l)
         }
 #ifdef INTEGRATOR_EULER
@@ -232,11 +209,11 @@ static void LANE(swim_unit)(const int row, const int id, const int n_steps, cons
             if (LANE_OF(bad, l) && stop[l] < 0)
                 stop[l] = step + 1;
     }
-    const V cx = LANE(centre_x)(x, n, n_lane), cy = LANE(centre_x)(x + EL(n), n, n_lane);
+    const V cx = LANE(centre_x)(x, n), cy = LANE(centre_x)(x + EL(n), n);
     for (int l = 0; l < LW; ++l) {
         if (!LANE_OF(bad, l)) {
             if (record_every > 0 && step % record_every == 0)
-                LANE(record)(REC(l), x, c, nl[l], kl[l], n, k, l);
+                LANE(record)(REC(l), x, c, n, k, l);
             CHECK_FOLD(l)
         }
         com[4 * (id + l) + 2] = LANE_OF(cx, l);

@@ -24,13 +24,6 @@ typedef CAT(int, VW) maskv;
 #define SIGN_OFF 0x7fffffff
 #endif
 typedef realv realv_u __attribute__((aligned(sizeof(real))));   /* loads at any element */
-typedef CAT(int, VW) intv;
-typedef intv intv_u __attribute__((aligned(sizeof(int))));
-#ifdef USE_FP64
-#define INT_MASK(m) __builtin_convertvector(m, maskv)   /* an int comparison as a mask of realv */
-#else
-#define INT_MASK(m) (m)
-#endif
 typedef CAT(uchar, VW) ucharv;
 typedef ucharv ucharv_u __attribute__((aligned(1)));
 
@@ -61,26 +54,6 @@ inline realv vclip1(const realv x)
 {
     const realv lo = (realv)(R(-1)), hi = (realv)(R(1));
     return x < lo ? lo : (x > hi ? hi : x);
-}
-
-/* Element o[l] of lane l of a lane-fastest array: p[o[l]*VW + l]. */
-inline realv gather(global const real *restrict p, const intv o)
-{
-    realv r;
-#define GATHER_LANE(l) r[l] = p[o[l] * VW + l];
-    LANES_DO(GATHER_LANE)
-#undef GATHER_LANE
-    return r;
-}
-
-/* The largest lane of x. */
-inline int max_lane(const intv x)
-{
-    int r = x[0];
-#define MAX_LANE_(l) r = x[l] > r ? x[l] : r;
-    LANES_DO(MAX_LANE_)
-#undef MAX_LANE_
-    return r;
 }
 
 /* 1 when every lane of the mask is set. */

@@ -17,7 +17,7 @@ from animat_cl.config import Config
 from animat_cl.swim.body import Body
 from animat_cl.swim.device import POCL_PLATFORM, DeviceError, choose_context, device_label, kernel_dir
 from animat_cl.swim import lanes
-from animat_cl.swim.pack import META, M, Batch, pack
+from animat_cl.swim.pack import META, Batch, pack
 
 # Explicit Runge-Kutta schemes whose stage s+1 is taken at y + A[s+1] dt k_s.
 TABLEAUS = {
@@ -106,7 +106,6 @@ class Evaluator:
             opts.append("-DFOLD_CHECK")
         if w.lanes:
             opts.append(f"-DVW={w.lanes}")
-        opts += [f"-DUNIT_CLONES={lanes.UNIT_CLONES}", f"-DUNIT_PADDED={lanes.UNIT_PADDED}"]
         opts += [f"-DM_{name.upper()}={i}" for i, name in enumerate(META)] + [f"-DMETA_LEN={len(META)}"]
         consts = {
             "STIFF": b.stiffness, "DAMP": b.damping, "SHORTF": b.rest_short / b.rest_normal - 1.0,
@@ -129,16 +128,14 @@ class Evaluator:
         opts += [f"-D{k}={float(v)!r}" for k, v in consts.items()]
         return opts + self.extra_options
 
-    def _run(self, batch: Batch, record_every: int, fold_every: int = 0, layout: lanes.Layout | None = None):
-        """One launch; ``layout`` from ``lanes.arrange`` (default: one body per work-item)."""
+    def _run(self, batch: Batch, record_every: int, fold_every: int = 0, unit_table=None):
+        """One launch; ``unit_table`` (U, 2) from ``lanes.units`` (default: one body per work-item)."""
         import pyopencl as cl
 
         mf = cl.mem_flags
         real = self.real
-        layout = layout or lanes.one_body(batch)
-        n_bodies = layout.n_bodies
-        real_meta = batch.meta[:n_bodies]
-        n_cells, n_cpg = int(real_meta[:, M["n_cells"]].sum()), int(real_meta[:, M["n_cpg"]].sum())
+        n_bodies = batch.n_bodies
+        n_cells, n_cpg = batch.total("n_cells"), batch.total("n_cpg")
         cell_w, cpg_w = SCRATCH[self.config.swim.integrator]
 
         def buf(a, write=False):
@@ -164,19 +161,20 @@ class Evaluator:
         fold = np.zeros(n_bodies, np.int32)
         fold_d = scratch(n_bodies, np.int32)
         fold_t = np.float64 if self.fold_check else real  # evaluate refuses fold_every without fold_check
-        unit_table = layout.units
+        if unit_table is None:
+            unit_table = np.column_stack([np.arange(n_bodies), np.ones(n_bodies, np.int64)])
+        unit_table = np.asarray(unit_table, np.int32)
         args = dict(
             n_units=np.int32(len(unit_table)), n_steps=np.int32(n_steps), record_every=np.int32(record_every),
             units=buf(unit_table), meta=buf(batch.meta), state=state, cpg=cpg, partner=buf(batch.partner), src=buf(batch.src),
             L0=buf(batch.rest), out_len=buf(batch.out_len), in_idx=buf(batch.in_idx), rc=buf(batch.ring_c),
             rp=buf(batch.ring_p), rn=buf(batch.ring_n), rh=buf(batch.ring_hang), deg=buf(batch.cpg_degree),
             mcnt=buf(batch.mat_count), mcos=buf(batch.mat_cos), msin=buf(batch.mat_sin),
-            real_matrix=np.int32(batch.real_matrix), fscr=scratch(2 * layout.fs),
-            cscr=scratch(cell_w * layout.cells), gscr=scratch(cpg_w * layout.cpgs), yscr=scratch(layout.y),
+            real_matrix=np.int32(batch.real_matrix), fscr=scratch(2 * batch.fs_size),
+            cscr=scratch(cell_w * n_cells), gscr=scratch(cpg_w * n_cpg), yscr=scratch(2 * n_cpg + n_bodies),
             com=com_d, status=status_d, rec=rec, fold_every=np.int32(fold_every),
             centre=buf(batch.centre.reshape(-1).astype(fold_t)),
-            pscr=scratch(2 * (int(real_meta[:, M["n_ring"]].sum()) + n_bodies) if fold_every else 1, fold_t),
-            fold=fold_d)
+            pscr=scratch(2 * (batch.total("n_ring") + n_bodies) if fold_every else 1, fold_t), fold=fold_d)
         assert args.keys() == set(KERNEL_ARGS), "KERNEL_ARGS and the arguments bound here differ"
         local = (1,) if self.is_cpu else None
         self.kernel(self.queue, (len(unit_table),), local, *(args[name] for name in KERNEL_ARGS))
@@ -232,8 +230,6 @@ class Evaluator:
         # Largest first, so the last work-groups handed out are the short ones.
         order = np.argsort([-(b.n_cells + b.n_springs) for b in bodies], kind="stable")
         need = np.array([self.body_bytes(bodies[i]) for i in order])
-        if self.config.swim.lanes:
-            need *= 2  # a padded lane group swims a padded copy of its bodies beside them
         budget = self.launch_budget()
         if need.max() > budget:
             raise ValueError(f"evaluate: a body needs {need.max()} bytes, more than one launch may use ({budget})")
@@ -260,9 +256,12 @@ class Evaluator:
     def _swim_launch(self, chunk: list[Body], fold_every: int):
         """One launch of ``chunk``, lane groups formed as ``swim.lanes`` says; rows in ``chunk``'s order."""
         width = self.config.swim.lanes
-        perm, groups = lanes.plan(chunk, width)
-        batch, layout = lanes.arrange(pack([chunk[i] for i in perm], self.config), groups, width)
-        com, status, _, fold = self._run(batch, 0, fold_every, layout)
+        perm, n_grouped = lanes.plan(chunk, width)
+        batch = pack([chunk[i] for i in perm], self.config)
+        table = lanes.units(batch, n_grouped, width) if width else None
+        if table is not None:
+            batch = lanes.interleave(batch, table, width)
+        com, status, _, fold = self._run(batch, 0, fold_every, table)
         back = np.empty_like(perm)
         back[perm] = np.arange(len(perm))
         return com[back], status[back], fold[back]

@@ -1,37 +1,28 @@
-"""Lane groups: VW bodies swum in the SIMD lanes of one work-item (kernels/lanes.h).
+"""Lane groups: bodies with the same spring and ring tables swum in the SIMD lanes of one work-item.
 
-``kernels/swim.cl`` built with ``-DVW=W`` swims three kinds of unit, one per
-work-item, all in one launch:
+The bodies of an evolved generation are near-clones: in the paper runs' last
+generations 292 of 299 offspring share one cell count, and all but a few
+share one spring and ring topology (docs/performance.md, "Lane groups"), while
+their rest lengths, states and CPG links differ.  ``kernels/swim.cl`` built
+with ``-DVW=W`` swims W such bodies in the lanes of one work-item's vector
+types, reading the shared integer tables once (no gathers, no padding, no
+masks); every other body is a one-body unit, as before.  Each lane does the
+one-body code's operations in its order, so results are bit for bit the same
+(tests/swim/test_lanes.py).  Groups of bodies with their own tables, padded
+and gathered, were bit for bit too but slower than one body per work-item
+(commit a4a7b43; docs/performance.md, "Lane groups").
 
-* one body (``UNIT_ONE``), the layout of ``pack``;
-* a clone group (``UNIT_CLONES``): W bodies with the same spring and ring
-  tables (``table_key``), consecutive in the batch, their per-body reals and
-  link counts rewritten lane-fastest; the tables are read once for all
-  lanes.  The offspring of a converged run are such near-clones (paper seeds
-  2-4: all but a few of 300);
-* a padded group (``UNIT_PADDED``): W bodies with the same cell count and the
-  same CPG count // 4 but their own tables (paper seed 1's 128-cell offspring
-  differ in a few Delaunay flips), copied into a block after the batch's
-  bodies with a meta row of their own: every array padded to the group's
-  largest counts and interleaved, loads through the tables gathered, spring
-  slots a lane does not own masked.
-
-Each lane does the one-body code's operations in its order, and padding
-only ever adds exact zeros (a padded CPG sends 0, a padded in-table entry
-subtracts the scratch's zero), so results are bit for bit the same as
-``lanes = 0`` (tests/swim/test_lanes.py).  The CPG count // 4 keeps the
-coupling's eight- and four-sender passes (kernels/cpg.cl) the same for
-every lane of a group: padded senders fall into the one-sender tail.
-
-``plan`` chooses the groups and the packing order, ``arrange`` lays out a
-packed batch for them and returns the ``Layout`` the evaluator launches.
+``plan`` orders a launch's bodies so that each group's bodies are
+consecutive; ``units`` checks the packed tables and lists the work-items;
+``interleave`` rewrites each group's per-body real arrays (and link counts)
+lane-fastest, the layout the kernel's lane code reads.
 """
 
 from __future__ import annotations
 
 import hashlib
 from collections import defaultdict
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 
@@ -39,34 +30,6 @@ from animat_cl.swim.body import Body
 from animat_cl.swim.pack import M, Batch
 
 WIDTHS = (0, 4, 8, 16)  # 0: one body per work-item only
-UNIT_ONE, UNIT_CLONES, UNIT_PADDED = 0, 1, 2  # kernels/swim.cl's UNIT_* (passed as -D options)
-CPG_BLOCK = 4  # a padded group's CPG counts share count // CPG_BLOCK (kernels/cpg.cl's passes)
-
-
-@dataclass
-class Layout:
-    """One launch's work-items and the extents of its scratch arrays.
-
-    ``units`` (U, 3) int32: meta row, first body, kind (``UNIT_*``); rows
-    ``n_bodies`` and up are padded groups'.  ``cells``, ``cpgs``, ``fs`` and
-    ``y`` are the lengths the cell, CPG, force and muscle-input scratch need,
-    in cells, CPGs, entries and reals.
-    """
-
-    units: np.ndarray
-    n_bodies: int
-    cells: int
-    cpgs: int
-    fs: int
-    y: int
-
-
-def one_body(batch: Batch) -> Layout:
-    """Every body its own work-item: the layout without lanes."""
-    b = batch.n_bodies
-    units = np.column_stack([np.arange(b), np.arange(b), np.full(b, UNIT_ONE)]).astype(np.int32)
-    return Layout(units, b, batch.total("n_cells"), batch.total("n_cpg"), batch.fs_size,
-                  2 * batch.total("n_cpg") + b)
 
 
 def table_key(body: Body) -> bytes:
@@ -78,39 +41,28 @@ def table_key(body: Body) -> bytes:
     return h.digest()
 
 
-def plan(bodies: list[Body], width: int, padded: bool = True) -> tuple[np.ndarray, list]:
-    """``(perm, groups)``: pack ``bodies[perm]``; ``groups`` lists ``(start, kind)`` of ``width`` consecutive bodies.
+def plan(bodies: list[Body], width: int) -> tuple[np.ndarray, int]:
+    """``(perm, n_grouped)``: pack ``bodies[perm]``; its first ``n_grouped`` form groups of ``width``.
 
-    Clone groups first, then (``padded``) groups of the rest with the same
-    cell count and CPG count // 4; groups keep the given order of their first
-    members (evaluate gives the largest bodies first), the bodies left over
-    follow in their given order.
+    Groups keep the given order of their first members (evaluate gives the
+    largest bodies first); the ungrouped bodies follow in their given order.
     """
     if width not in WIDTHS:
         raise ValueError(f"lane width must be one of {WIDTHS}, got {width!r}")
     n = len(bodies)
     if width == 0:
-        return np.arange(n), []
-    groups, rest = _full_groups(range(n), lambda i: table_key(bodies[i]), width, UNIT_CLONES)
-    if padded:
-        more, rest = _full_groups(rest, lambda i: (bodies[i].n_cells, bodies[i].n_cpg // CPG_BLOCK), width,
-                                  UNIT_PADDED)
-        groups += more
-    groups.sort(key=lambda g: g[0][0])
-    perm = [i for members, _ in groups for i in members] + sorted(rest)
-    return np.array(perm, np.int64), [(j * width, kind) for j, (_, kind) in enumerate(groups)]
-
-
-def _full_groups(items, key, width, kind):
+        return np.arange(n), 0
     by_key = defaultdict(list)
-    for i in items:
-        by_key[key(i)].append(i)
+    for i, b in enumerate(bodies):
+        by_key[table_key(b)].append(i)
     groups, rest = [], []
     for members in by_key.values():
         full = len(members) - len(members) % width
-        groups += [(members[j:j + width], kind) for j in range(0, full, width)]
+        groups += [members[j:j + width] for j in range(0, full, width)]
         rest += members[full:]
-    return groups, rest
+    groups.sort(key=lambda g: g[0])
+    grouped = [i for g in groups for i in g]
+    return np.array(grouped + sorted(rest), np.int64), len(grouped)
 
 
 _TABLES = (("partner", "out_off", lambda m: m[M["n_out"]] * m[M["n_cells"]]),
@@ -122,8 +74,7 @@ _TABLES = (("partner", "out_off", lambda m: m[M["n_out"]] * m[M["n_cells"]]),
 _COUNTS = [M[c] for c in ("n_cells", "n_ring", "n_cpg", "n_out", "n_in")]
 
 
-def same_tables(batch: Batch, first: int, width: int) -> bool:
-    """Whether bodies first .. first + width - 1 have the same counts and integer tables."""
+def _same_tables(batch: Batch, first: int, width: int) -> bool:
     meta = batch.meta
     if not (meta[first:first + width, _COUNTS] == meta[first, _COUNTS]).all():
         return False
@@ -136,17 +87,35 @@ def same_tables(batch: Batch, first: int, width: int) -> bool:
     return True
 
 
-def _lane_fastest(a: np.ndarray, starts, length, width: int) -> np.ndarray:
+def units(batch: Batch, n_grouped: int, width: int) -> np.ndarray:
+    """(U, 2) int32 work-items: first body and lanes (``width`` for a group, 1 for one body).
+
+    A planned group whose packed tables differ after all (``table_key`` is a
+    hash) becomes ``width`` one-body units.
+    """
+    out = []
+    for first in range(0, n_grouped, width):
+        if _same_tables(batch, first, width):
+            out.append((first, width))
+        else:
+            out += [(b, 1) for b in range(first, first + width)]
+    out += [(b, 1) for b in range(n_grouped, batch.n_bodies)]
+    return np.array(out, np.int32).reshape(-1, 2)
+
+
+def _lane_fastest(a: np.ndarray, starts: np.ndarray, length: np.ndarray, width: int) -> np.ndarray:
     """Each block ``a[s : s + width*L]`` ((width, L) body-major) rewritten (L, width)."""
     a = a.copy()
-    for s, L in zip(starts, length):
+    for s, L in zip(starts.tolist(), length.tolist()):
         if L:
-            a[s:s + width * L] = a[s:s + width * L].reshape(width, L).T.ravel()
+            blk = a[s:s + width * L]
+            a[s:s + width * L] = blk.reshape(width, L).T.ravel()
     return a
 
 
-def _interleave_clones(batch: Batch, first: np.ndarray, width: int) -> Batch:
-    """Every clone group's per-body reals (and link counts) lane-fastest, in place of the bodies' own."""
+def interleave(batch: Batch, unit_table: np.ndarray, width: int) -> Batch:
+    """A copy of ``batch`` with every lane group's per-body arrays lane-fastest (kernels/swim.cl's header)."""
+    first = unit_table[unit_table[:, 1] > 1, 0]
     if not len(first):
         return batch
     m = batch.meta[first].astype(np.int64)
@@ -154,116 +123,9 @@ def _interleave_clones(batch: Batch, first: np.ndarray, width: int) -> Batch:
     fields = dict(
         state=(4 * m[:, M["cell_off"]], 4 * n), cpg_state=(2 * m[:, M["cpg_off"]], 2 * k),
         rest=(m[:, M["out_off"]], Do * n), cpg_degree=(m[:, M["cpg_off"]], k))
-    mats = ("mat_cos", "mat_sin") if batch.real_matrix else ("mat_count",)
-    fields.update({name: (m[:, M["mat_off"]], k * k) for name in mats})
-    return replace(batch, **{name: _lane_fastest(getattr(batch, name), s.tolist(), L.tolist(), width)
+    if batch.real_matrix:
+        fields.update(mat_cos=(m[:, M["mat_off"]], k * k), mat_sin=(m[:, M["mat_off"]], k * k))
+    else:
+        fields.update(mat_count=(m[:, M["mat_off"]], k * k))
+    return replace(batch, **{name: _lane_fastest(getattr(batch, name), s, L, width)
                              for name, (s, L) in fields.items()})
-
-
-def arrange(batch: Batch, groups: list, width: int) -> tuple[Batch, Layout]:
-    """The batch laid out for ``groups`` (from ``plan``, in the packed order), and its ``Layout``.
-
-    A clone group whose packed tables differ after all (``table_key`` is a
-    hash) swims as one-body units.
-    """
-    base = one_body(batch)
-    if not groups:
-        return batch, base
-    units, clones, padded, grouped = [], [], [], set()
-    for start, kind in groups:
-        if kind == UNIT_CLONES and not same_tables(batch, start, width):
-            continue
-        (clones if kind == UNIT_CLONES else padded).append(start)
-        grouped.update(range(start, start + width))
-        units.append((start, kind))
-    out = _interleave_clones(batch, np.array(clones, np.int64), width)
-    out, rows, extra = _append_padded(out, padded, width, base)
-    row_of = dict(zip(padded, rows))
-    table = [(row_of.get(s, s), s, kind) for s, kind in units]
-    table += [(b, b, UNIT_ONE) for b in range(batch.n_bodies) if b not in grouped]
-    return out, Layout(np.array(table, np.int32).reshape(-1, 3), batch.n_bodies, *extra)
-
-
-def _padded_body(batch: Batch, b: int, N: int, Bn: int, K: int, Do: int, Di: int) -> dict:
-    """Body b's arrays padded to N cells, Bn ring entries, K CPGs, Do spring slots and in-table depth Di."""
-    m = batch.meta[b].astype(np.int64)
-    n, r, k, do, di = (int(m[M[c]]) for c in ("n_cells", "n_ring", "n_cpg", "n_out", "n_in"))
-    co, ro, ko, mo, oo = (int(m[M[c]]) for c in ("cell_off", "ring_off", "cpg_off", "mat_off", "out_off"))
-    out = {}
-    state = np.zeros((4, N), batch.state.dtype)
-    state[:, :n] = batch.state[4 * co:4 * (co + n)].reshape(4, n)
-    out["state"] = state
-    cpg = np.zeros((2, K), batch.cpg_state.dtype)
-    cpg[:, :k] = batch.cpg_state[2 * ko:2 * (ko + k)].reshape(2, k)
-    out["cpg_state"] = cpg
-    partner = np.tile(np.arange(N, dtype=np.int64), (Do, 1))        # a padded slot points at its own cell
-    partner[:do, :n] = batch.partner[oo:oo + do * n].reshape(do, n)
-    out["partner"] = partner
-    src = np.full((Do, N), 2 * K, np.int64)                           # the passive entry y = -1
-    s = batch.src[oo:oo + do * n].reshape(do, n).astype(np.int64)
-    src[:do, :n] = np.where(s == 2 * k, 2 * K, np.where(s >= k, s - k + K, s))  # [y_u | y_v | -1] of K CPGs
-    out["src"] = src
-    rest = np.ones((Do, N), batch.rest.dtype)
-    rest[:do, :n] = batch.rest[oo:oo + do * n].reshape(do, n)
-    out["rest"] = rest
-    out_len = np.zeros(Do, np.int64)
-    out_len[:do] = batch.out_len[m[M["outlen_off"]]:m[M["outlen_off"]] + do]
-    out["out_len"] = out_len
-    e = batch.in_idx[m[M["in_off"]]:m[M["in_off"]] + di * n].reshape(di, n).astype(np.int64)
-    zero = Do * N + Bn                                                # the scratch's always-zero entry
-    spring = e < do * n
-    ring = (e >= do * n) & (e < do * n + r)
-    e = np.where(spring, (e // n) * N + e % n, np.where(ring, Do * N + (e - do * n), zero))
-    in_idx = np.full((Di, N), zero, np.int64)
-    in_idx[:di, :n] = e
-    out["in_idx"] = in_idx
-    for name in ("ring_c", "ring_p", "ring_n", "ring_hang"):
-        t = np.zeros(Bn, np.int64)
-        t[:r] = getattr(batch, name)[ro:ro + r]
-        out[name] = t
-    deg = np.zeros(K, batch.cpg_degree.dtype)
-    deg[:k] = batch.cpg_degree[ko:ko + k]
-    out["cpg_degree"] = deg
-    for name in (("mat_cos", "mat_sin") if batch.real_matrix else ("mat_count",)):
-        a = getattr(batch, name)
-        mat = np.zeros((K, K), a.dtype)
-        mat[:k, :k] = a[mo:mo + k * k].reshape(k, k)                  # sender-major [j, i]
-        out[name] = mat
-    return out
-
-
-def _append_padded(batch: Batch, starts: list, width: int, base: Layout):
-    """The padded groups' blocks appended to the batch's arrays, with a meta row each."""
-    extents = [base.cells, base.cpgs, base.fs, base.y]
-    if not starts:
-        return batch, [], extents
-    arrays = {name: [getattr(batch, name)] for name in
-              ("state", "cpg_state", "partner", "src", "rest", "out_len", "in_idx", "ring_c", "ring_p", "ring_n",
-               "ring_hang", "cpg_degree") + (("mat_cos", "mat_sin") if batch.real_matrix else ("mat_count",))}
-    lengths = {name: len(a[0]) for name, a in arrays.items()}
-    rows, meta_rows = [], []
-    cells, cpgs, fs, y = extents
-    for j, start in enumerate(starts):
-        mm = batch.meta[start:start + width].astype(np.int64)
-        N, Bn, K, Do, Di = (int(mm[:, M[c]].max()) for c in ("n_cells", "n_ring", "n_cpg", "n_out", "n_in"))
-        bodies = [_padded_body(batch, b, N, Bn, K, Do, Di) for b in range(start, start + width)]
-        row = np.zeros(len(M), np.int64)
-        row[[M["n_cells"], M["n_ring"], M["n_cpg"], M["n_out"], M["n_in"]]] = N, Bn, K, Do, Di
-        row[M["cell_off"]], row[M["cpg_off"]] = cells, cpgs
-        for name, col in (("ring_c", "ring_off"), ("mat_cos" if batch.real_matrix else "mat_count", "mat_off"),
-                          ("partner", "out_off"), ("out_len", "outlen_off"), ("in_idx", "in_off")):
-            row[M[col]] = lengths[name]
-        row[M["fs_off"]], row[M["y_off"]] = fs, y
-        for name in arrays:
-            block = np.stack([bd[name].ravel() for bd in bodies])    # (width, L), then lane-fastest
-            arrays[name].append(block.T.ravel().astype(arrays[name][0].dtype))
-            lengths[name] += block.size
-        cells, cpgs = cells + width * N, cpgs + width * K
-        fs, y = fs + width * (Do * N + Bn + 1), y + width * (2 * K + 1)
-        rows.append(batch.n_bodies + j)
-        meta_rows.append(row)
-    meta = np.vstack([batch.meta, np.array(meta_rows, np.int64).astype(batch.meta.dtype)])
-    if meta.max() >= 2**31 or max(lengths.values()) >= 2**31:
-        raise ValueError("batch too large for 32-bit indices; evaluate fewer bodies per call")
-    out = replace(batch, meta=meta, **{name: np.concatenate(parts) for name, parts in arrays.items()})
-    return out, rows, [cells, cpgs, fs, y]

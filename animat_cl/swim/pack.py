@@ -35,7 +35,7 @@ from animat_cl.swim.body import Body
 from animat_cl.config import Config
 
 META = ("cell_off", "n_cells", "ring_off", "n_ring", "cpg_off", "n_cpg", "mat_off",
-        "out_off", "n_out", "outlen_off", "in_off", "n_in", "fs_off", "rec_off", "y_off")
+        "out_off", "n_out", "outlen_off", "in_off", "n_in", "fs_off", "rec_off")
 M = {name: i for i, name in enumerate(META)}
 BALANCE_ROUNDS = 64  # rounds of reaction re-assignment; converges in ~10 on Delaunay bodies
 
@@ -293,9 +293,8 @@ def pack(bodies: list[Body], config: Config, record_every: int = 0) -> Batch:
     n_rec = config.swim.n_steps // record_every + 1 if record_every > 0 else 0
     rec_off = _offsets(n_rec * 2 * (n + k))
 
-    y_off = _offsets(2 * k + 1)  # muscle inputs [y_u | y_v | -1] of each body
     meta = np.column_stack([ix.cell_off, n, ix.ring_off, ix.r, ix.cpg_off, k, ix.mat_off,
-                            out_off, ow.Do, outlen_off, in_off, Di, fs_off, rec_off, y_off])
+                            out_off, ow.Do, outlen_off, in_off, Di, fs_off, rec_off])
     big = max([int(meta.max()) if meta.size else 0, len(partner), len(in_idx), size_mat,
                int((n_rec * 2 * (n + k)).sum())])
     if big >= 2**31:

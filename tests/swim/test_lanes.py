@@ -50,59 +50,6 @@ def population(base: Body, width: int, seed: int, phases: bool) -> list[Body]:
     return group[:width] + others[:2] + group[width:] + others[2:]
 
 
-def variant(body: Body, rng, phases: bool = False, crush: bool = False) -> Body:
-    """A clone of ``body`` with its own tables: one inner spring dropped, its muscles reassigned."""
-    b = clone(body, rng, phases, crush)
-    ring_pairs = {tuple(sorted(p)) for p in zip(b.ring.tolist(), np.roll(b.ring, -1).tolist())}
-    inner = [i for i, p in enumerate(b.springs.tolist()) if tuple(sorted(p)) not in ring_pairs]
-    keep = np.ones(b.n_springs, bool)
-    keep[rng.choice(inner)] = False
-    muscle = rng.permutation(b.muscle_cpg)[keep]
-    neuron = rng.integers(0, 2, b.n_springs)[keep]
-    return Body.from_arrays(b.positions, b.springs[keep], b.ring, b.cpg_cells, b.cpg_links, b.cpg_phase,
-                            b.cpg_state0, muscle, neuron, b.rest_lengths[keep])
-
-
-def padded_population(base: Body, width: int, seed: int, phases: bool) -> list[Body]:
-    """2 width + 2 bodies of ``base``'s cell count, each with its own tables and 4-7 CPGs, one crushed."""
-    rng = np.random.default_rng(seed)
-    out = [variant(base, rng, phases, crush=(i == 1)) for i in range(2 * width + 2)]
-    k = base.n_cpg  # some lanes with fewer CPGs (the same count // 4): their last CPG sits on no muscle
-    for i in range(0, len(out), 3):
-        b = out[i]
-        if k % lanes.CPG_BLOCK:
-            drop = k - 1
-            links = b.cpg_links[(b.cpg_links != drop).all(axis=1)]
-            keep = np.ones(len(b.cpg_links), bool) if b.cpg_phase is None else (b.cpg_links != drop).all(axis=1)
-            muscle = np.where(b.muscle_cpg == drop, -1, b.muscle_cpg)
-            out[i] = Body.from_arrays(b.positions, b.springs, b.ring, b.cpg_cells[:-1], links, b.cpg_phase[keep],
-                                      b.cpg_state0[:-1], muscle, b.muscle_neuron, b.rest_lengths)
-    return out + [blob_body(rng, 11, 3, muscles="ring")]
-
-
-@pytest.mark.parametrize("precision", ["float64", "float32"])
-@pytest.mark.parametrize("integrator", ["rk4", "semi-implicit-euler"])
-@pytest.mark.parametrize("width", [4, 8])
-@pytest.mark.parametrize("phases", [False, True])
-def test_padded_lanes_are_bit_for_bit_the_one_body_code(make_evaluator, bases, precision, integrator, width, phases):
-    dt = 0.08 if integrator == "rk4" else 0.02
-    swim = {"precision": precision, "integrator": integrator, "dt": dt, "t_sim": T_SIM}
-    one = make_evaluator(config_with(swim={**swim, "lanes": 0}))
-    many = make_evaluator(config_with(swim={**swim, "lanes": width}))
-    if not one.fold_check:
-        pytest.skip("the device has no fp64: no in-kernel fold check to compare")
-    for name, base in bases.items():
-        bodies = padded_population(base, width, seed=hash((name, width, 1)) % 2**31, phases=phases)
-        perm, groups = lanes.plan(bodies, width)
-        assert [kind for _, kind in groups] == [lanes.UNIT_PADDED] * 2, "two padded groups"
-        assert len({bodies[i].n_cpg for i in perm[:2 * width]}) == 2, "lanes of two CPG counts"
-        a, b = one.evaluate(bodies, fold_every=5), many.evaluate(bodies, fold_every=5)
-        assert a.diverged.any() and not a.diverged.all(), "the crushed body blows up, the others swim"
-        assert np.array_equal(a.distance, b.distance, equal_nan=True), name
-        assert np.array_equal(a.steps, b.steps) and np.array_equal(a.diverged, b.diverged), name
-        assert np.array_equal(a.fold, b.fold), name
-
-
 @pytest.fixture(scope="module")
 def bases():
     evolved = load_evolved()
@@ -123,8 +70,8 @@ def test_lanes_are_bit_for_bit_the_one_body_code(make_evaluator, bases, precisio
         pytest.skip("the device has no fp64: no in-kernel fold check to compare")
     for name, base in bases.items():
         bodies = population(base, width, seed=hash((name, width)) % 2**31, phases=phases)
-        perm, groups = lanes.plan(bodies, width, padded=False)
-        assert [kind for _, kind in groups] == [lanes.UNIT_CLONES] * 2, "two full groups of clones"
+        perm, grouped = lanes.plan(bodies, width)
+        assert grouped == 2 * width, "two full groups of clones; the rest one-body units"
         a, b = one.evaluate(bodies, fold_every=5), many.evaluate(bodies, fold_every=5)
         assert a.diverged.any() and not a.diverged.all(), "the crushed clone blows up, the others swim"
         assert np.array_equal(a.distance, b.distance, equal_nan=True), name
@@ -137,13 +84,13 @@ def test_plan_groups_only_bodies_with_the_same_tables(bases):
     base = bases["synthetic"]
     other = blob_body(rng, 14, 7, muscles="ring")
     bodies = [clone(base, rng) for _ in range(5)] + [clone(other, rng) for _ in range(4)] + [base]
-    perm, groups = lanes.plan(bodies, 4, padded=False)
+    perm, grouped = lanes.plan(bodies, 4)
     assert sorted(perm.tolist()) == list(range(10))
-    assert groups == [(0, lanes.UNIT_CLONES), (4, lanes.UNIT_CLONES)]  # 4 of the 6 base-table bodies, all 4 others
-    keys = [lanes.table_key(bodies[i]) for i in perm[:8]]
+    assert grouped == 8  # 4 of the 6 base-table bodies, all 4 others; two left over
+    keys = [lanes.table_key(bodies[i]) for i in perm[:grouped]]
     assert keys[0] == keys[3] and keys[4] == keys[7] and keys[0] != keys[4]
     off, none = lanes.plan(bodies, 0)
-    assert off.tolist() == list(range(10)) and none == []  # lanes off: the order as given, no groups
+    assert off.tolist() == list(range(10)) and none == 0  # lanes off: the order as given, no groups
     with pytest.raises(ValueError, match="lane width"):
         lanes.plan(bodies, 3)
 
@@ -154,10 +101,8 @@ def test_units_demote_a_group_whose_tables_differ(bases):
     cfg = config_with()
     same = [clone(bases["synthetic"], rng) for _ in range(4)]
     mixed = same[:3] + [blob_body(rng, 14, 7, muscles="ring")]
-    clones = [(0, lanes.UNIT_CLONES)]
-    assert lanes.arrange(pack(same, cfg), clones, 4)[1].units.tolist() == [[0, 0, lanes.UNIT_CLONES]]
-    one = lanes.UNIT_ONE
-    assert lanes.arrange(pack(mixed, cfg), clones, 4)[1].units.tolist() == [[b, b, one] for b in range(4)]
+    assert lanes.units(pack(same, cfg), 4, 4).tolist() == [[0, 4]]
+    assert lanes.units(pack(mixed, cfg), 4, 4).tolist() == [[0, 1], [1, 1], [2, 1], [3, 1]]
 
 
 def test_interleave_puts_element_i_of_lane_l_at_i_times_width_plus_l(bases):
@@ -165,7 +110,8 @@ def test_interleave_puts_element_i_of_lane_l_at_i_times_width_plus_l(bases):
     cfg = config_with()
     bodies = [clone(bases["synthetic"], rng) for _ in range(4)] + [blob_body(rng, 9, 2)]
     batch = pack(bodies, cfg)
-    lay, _ = lanes.arrange(batch, [(0, lanes.UNIT_CLONES)], 4)
+    table = lanes.units(batch, 4, 4)
+    lay = lanes.interleave(batch, table, 4)
     n = bodies[0].n_cells
     for lane in range(4):
         mine = batch.state[4 * n * lane:4 * n * (lane + 1)]      # body-major: lane's [px | py | vx | vy]
