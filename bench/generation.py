@@ -17,7 +17,10 @@ knows only that model, can be timed on the same work:
     git worktree add /tmp/old <commit>
     PYTHONPATH=/tmp/old python bench/generation.py --legacy   # from this checkout
 
-The script only uses functions an older animat_cl also has.  ``--precision``
+The script only uses functions an older animat_cl also has.  With
+``swim.lanes`` on (the default), the swim figures add the same bodies swum
+one body per work-item (``swim_one_body_s``, ``lanes_over_one_body``;
+docs/performance.md, "Lane groups").  ``--precision``
 swims in that precision instead of the config's (with ``--legacy``: the run
 file's model in single precision).  Prints one JSON line per population.
 """
@@ -128,6 +131,11 @@ def swim_figures(bodies, config, device, split: bool, repeat: int) -> dict:
            "cpg_links": sum(len(b.cpg_links) for b in bodies), "swim_s": round(t, 3),
            "body_steps_per_s": float(f"{len(bodies) * steps / t:.4g}"),
            "cell_steps_per_s": float(f"{sum(b.n_cells for b in bodies) * steps / t:.4g}")}
+    if getattr(config.swim, "lanes", 0):  # the lane layout against one body per work-item, side by side
+        ev_1 = Evaluator(config.replace(swim={"lanes": 0}), device=device)
+        ev_1.evaluate(bodies[:1])
+        t_one = min(ev_1.evaluate(bodies).seconds for _ in range(repeat))
+        out.update(lanes=config.swim.lanes, swim_one_body_s=round(t_one, 3), lanes_over_one_body=round(t / t_one, 3))
     if split and "extra_options" in inspect.signature(Evaluator).parameters:
         for term, flag in SPLIT.items():
             ev_t = Evaluator(config, device=device, extra_options=[flag])

@@ -44,7 +44,8 @@ if [ -z "$gpu" ]; then log "no NVIDIA OpenCL device: stopping"; exit 1; fi
 log "kernel tests on every device (kernel against the numpy reference, float64 and float32)"
 timeout 240 python3 -m pytest -q -p no:cacheprovider tests/swim/test_kernel_vs_reference.py tests/swim/test_device_paths.py \
     tests/swim/test_kernel_args.py tests/swim/test_float32.py tests/swim/test_hand_physics.py tests/swim/test_physics.py \
-    tests/swim/test_launch_split.py tests/swim/test_evolved_bodies.py tests/swim/test_fold_kernel.py 2>&1 | tee "$OUT/tests.txt" | tail -15 | tee -a "$OUT/summary.txt"
+    tests/swim/test_launch_split.py tests/swim/test_evolved_bodies.py tests/swim/test_fold_kernel.py \
+    tests/swim/test_lanes.py 2>&1 | tee "$OUT/tests.txt" | tail -15 | tee -a "$OUT/summary.txt"
 
 for dev in "$gpu" pocl; do
     log "bench/swim.py --device $dev"
@@ -54,5 +55,10 @@ for dev in "$gpu" pocl; do
     log "bench/generation.py --device $dev"
     timeout 120 python3 bench/generation.py --device "$dev" --repeat 1 --no-split --synthetic 0 2>&1 \
         | tee -a "$OUT/generation.jsonl" | tail -2
+done
+for dev in "$gpu" pocl; do
+    log "bench/kernel_ab.py --lanes 0 8 --device $dev (paper seed 2's converged offspring: clone groups)"
+    timeout 120 python3 bench/kernel_ab.py kernels kernels results/paper/paper/seed2.h5 --lanes 0 8 --repeat 2 \
+        --device "$dev" 2>&1 | tee -a "$OUT/lanes.jsonl" | tail -1
 done
 log "done"

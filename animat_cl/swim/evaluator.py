@@ -262,8 +262,7 @@ class Evaluator:
         if table is not None:
             batch = lanes.interleave(batch, table, width)
         com, status, _, fold = self._run(batch, 0, fold_every, table)
-        back = np.empty_like(perm)
-        back[perm] = np.arange(len(perm))
+        back = lanes.first_places(perm)
         return com[back], status[back], fold[back]
 
     def simulate(self, body: Body, record_every: int = 10) -> Trajectory:

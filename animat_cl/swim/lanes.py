@@ -30,6 +30,10 @@ from animat_cl.swim.body import Body
 from animat_cl.swim.pack import M, Batch
 
 WIDTHS = (0, 4, 8, 16)  # 0: one body per work-item only
+# A clone group costs about 0.3 W one-body swims (docs/performance.md, "Lane groups": 0.29-0.37 per body at
+# W = 8), so a key's last bodies fill a group, its spare lanes repeating its last body, once they fill this
+# share of its lanes (3 of 8); fewer swim one per work-item.
+PARTIAL_MIN_SHARE = 0.375
 
 
 def table_key(body: Body) -> bytes:
@@ -44,8 +48,11 @@ def table_key(body: Body) -> bytes:
 def plan(bodies: list[Body], width: int) -> tuple[np.ndarray, int]:
     """``(perm, n_grouped)``: pack ``bodies[perm]``; its first ``n_grouped`` form groups of ``width``.
 
-    Groups keep the given order of their first members (evaluate gives the
-    largest bodies first); the ungrouped bodies follow in their given order.
+    A group's spare lanes (``PARTIAL_MIN_SHARE``) repeat its last body, so
+    ``perm`` may hold an index more than once: a body's results are those of
+    its first place in ``perm`` (``first_places``).  Groups keep the given
+    order of their first members (evaluate gives the largest bodies first);
+    the ungrouped bodies follow in their given order.
     """
     if width not in WIDTHS:
         raise ValueError(f"lane width must be one of {WIDTHS}, got {width!r}")
@@ -56,13 +63,26 @@ def plan(bodies: list[Body], width: int) -> tuple[np.ndarray, int]:
     for i, b in enumerate(bodies):
         by_key[table_key(b)].append(i)
     groups, rest = [], []
+    partial = int(np.ceil(PARTIAL_MIN_SHARE * width))
     for members in by_key.values():
         full = len(members) - len(members) % width
         groups += [members[j:j + width] for j in range(0, full, width)]
-        rest += members[full:]
+        left = members[full:]
+        if len(left) >= partial:
+            groups.append(left + [left[-1]] * (width - len(left)))
+        else:
+            rest += left
     groups.sort(key=lambda g: g[0])
     grouped = [i for g in groups for i in g]
     return np.array(grouped + sorted(rest), np.int64), len(grouped)
+
+
+def first_places(perm: np.ndarray) -> np.ndarray:
+    """``places[i]``: the first position of body i in ``perm`` (which holds every index at least once)."""
+    values, places = np.unique(perm, return_index=True)
+    if not np.array_equal(values, np.arange(len(values))):
+        raise ValueError("plan's order must hold every body")
+    return places
 
 
 _TABLES = (("partner", "out_off", lambda m: m[M["n_out"]] * m[M["n_cells"]]),

@@ -71,7 +71,8 @@ def test_lanes_are_bit_for_bit_the_one_body_code(make_evaluator, bases, precisio
     for name, base in bases.items():
         bodies = population(base, width, seed=hash((name, width)) % 2**31, phases=phases)
         perm, grouped = lanes.plan(bodies, width)
-        assert grouped == 2 * width, "two full groups of clones; the rest one-body units"
+        assert grouped == 3 * width, "two full groups of clones and one of 3 clones with repeats; 3 one-body units"
+        assert len(perm) == len(bodies) + width - 3
         a, b = one.evaluate(bodies, fold_every=5), many.evaluate(bodies, fold_every=5)
         assert a.diverged.any() and not a.diverged.all(), "the crushed clone blows up, the others swim"
         assert np.array_equal(a.distance, b.distance, equal_nan=True), name
@@ -85,10 +86,15 @@ def test_plan_groups_only_bodies_with_the_same_tables(bases):
     other = blob_body(rng, 14, 7, muscles="ring")
     bodies = [clone(base, rng) for _ in range(5)] + [clone(other, rng) for _ in range(4)] + [base]
     perm, grouped = lanes.plan(bodies, 4)
-    assert sorted(perm.tolist()) == list(range(10))
-    assert grouped == 8  # 4 of the 6 base-table bodies, all 4 others; two left over
+    # 4 of the 6 base-table bodies; their last 2 (4 and 9) with 2 repeats; the 4 others (5-8), in first-member order
+    assert grouped == 12 and perm.tolist() == [0, 1, 2, 3, 4, 9, 9, 9, 5, 6, 7, 8]
     keys = [lanes.table_key(bodies[i]) for i in perm[:grouped]]
-    assert keys[0] == keys[3] and keys[4] == keys[7] and keys[0] != keys[4]
+    assert all(keys[g] == keys[g + j] for g in (0, 4, 8) for j in range(4)) and keys[0] != keys[8]
+    assert lanes.first_places(perm).tolist() == [0, 1, 2, 3, 4, 8, 9, 10, 11, 5]
+    _, grouped8 = lanes.plan(bodies, 8)
+    assert grouped8 == 16  # 6 and 4 bodies: each at least 3 of 8 lanes, each a group with repeats
+    _, none = lanes.plan(bodies[:2] + bodies[5:7], 8)
+    assert none == 0  # 2 and 2: one body per work-item
     off, none = lanes.plan(bodies, 0)
     assert off.tolist() == list(range(10)) and none == 0  # lanes off: the order as given, no groups
     with pytest.raises(ValueError, match="lane width"):
