@@ -47,6 +47,21 @@
 #include "body.h"
 #include "fold.cl"     /* ring_crosses (with -DFOLD_CHECK) */
 
+/* The arguments a unit's swim shares with the kernel (after n_steps and
+ * record_every), as declared; UNIT_ARGS passes them on. */
+#define SWIM_PARAMS                                                                                 \
+    global const int *restrict meta, global real *restrict state, global real *restrict cpg,        \
+    global const int *restrict partner, global const int *restrict src,                             \
+    global const real *restrict L0, global const int *restrict out_len,                             \
+    global const int *restrict in_idx, global const int *restrict rc, global const int *restrict rp, \
+    global const int *restrict rn, global const int *restrict rh, global const real *restrict deg,   \
+    global const uchar *restrict mcnt, global const real *restrict mcos,                            \
+    global const real *restrict msin, const int real_matrix, global real *restrict fscr,             \
+    global real *restrict cscr, global real *restrict gscr, global real *restrict yscr,              \
+    global real *restrict com, global int *restrict status, global real *restrict rec,               \
+    const int fold_every, global const fold_t *restrict centre, global fold_t *restrict pscr,        \
+    global int *restrict fold
+
 /* One body per work-item. */
 #define LW 1
 #define LANE_OF(v, l) (v)
@@ -75,22 +90,7 @@
                   centre, pscr, fold
 
 __kernel void swim(const int n_units, const int n_steps, const int record_every,
-                   global const int *restrict units, global const int *restrict meta,
-                   global real *restrict state, global real *restrict cpg,
-                   global const int *restrict partner, global const int *restrict src,
-                   global const real *restrict L0, global const int *restrict out_len,
-                   global const int *restrict in_idx,
-                   global const int *restrict rc, global const int *restrict rp,
-                   global const int *restrict rn, global const int *restrict rh,
-                   global const real *restrict deg, global const uchar *restrict mcnt,
-                   global const real *restrict mcos, global const real *restrict msin,
-                   const int real_matrix,
-                   global real *restrict fscr, global real *restrict cscr,
-                   global real *restrict gscr, global real *restrict yscr,
-                   global real *restrict com, global int *restrict status,
-                   global real *restrict rec, const int fold_every,
-                   global const fold_t *restrict centre, global fold_t *restrict pscr,
-                   global int *restrict fold)
+                   global const int *restrict units, SWIM_PARAMS)
 {
     const int u = get_global_id(0);
     if (u >= n_units)

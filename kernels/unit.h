@@ -25,23 +25,7 @@ static void LANE(record)(global real *restrict rec, global const real *restrict 
         rec[2 * n + i] = c[EL(i) + lane];
 }
 
-static void LANE(swim_unit)(const int id, const int n_steps, const int record_every,
-                            global const int *restrict meta,
-                            global real *restrict state, global real *restrict cpg,
-                            global const int *restrict partner, global const int *restrict src,
-                            global const real *restrict L0, global const int *restrict out_len,
-                            global const int *restrict in_idx,
-                            global const int *restrict rc, global const int *restrict rp,
-                            global const int *restrict rn, global const int *restrict rh,
-                            global const real *restrict deg, global const uchar *restrict mcnt,
-                            global const real *restrict mcos, global const real *restrict msin,
-                            const int real_matrix,
-                            global real *restrict fscr, global real *restrict cscr,
-                            global real *restrict gscr, global real *restrict yscr,
-                            global real *restrict com, global int *restrict status,
-                            global real *restrict rec, const int fold_every,
-                            global const fold_t *restrict centre, global fold_t *restrict pscr,
-                            global int *restrict fold)
+static void LANE(swim_unit)(const int id, const int n_steps, const int record_every, SWIM_PARAMS)
 {
     /* The shared tables and the blocks of the per-body arrays start at the
      * unit's first body: a lane group's bodies are consecutive in the batch. */
