@@ -30,10 +30,17 @@ from animat_cl.swim.body import Body
 from animat_cl.swim.pack import M, Batch
 
 WIDTHS = (0, 4, 8, 16)  # 0: one body per work-item only
-# A clone group costs about 0.3 W one-body swims (docs/performance.md, "Lane groups": 0.29-0.37 per body at
-# W = 8), so a key's last bodies fill a group, its spare lanes repeating its last body, once they fill this
-# share of its lanes (3 of 8); fewer swim one per work-item.
-PARTIAL_MIN_SHARE = 0.375
+# A clone group's swim over its bodies' one-body swims, by cell count, measured at W = 8 (docs/performance.md,
+# "Lane groups": 32 bodies of one genome under 32 eval seeds, and the paper runs' offspring).  A key's last
+# bodies fill a group of their own, its spare lanes repeating its last body, when that is cheaper than one
+# work-item each: when they are more than width * cost of its lanes (3 of 8 at 14-90 cells, 6 at 466).
+LANE_COST = ((14, 0.26), (44, 0.29), (87, 0.35), (128, 0.57), (272, 0.64), (466, 0.70))
+
+
+def partial_min(n_cells: int, width: int) -> int:
+    """The fewest bodies of one key that fill a lane group of ``width`` (spare lanes repeating one)."""
+    cells, cost = zip(*LANE_COST)
+    return int(np.floor(width * np.interp(n_cells, cells, cost))) + 1
 
 
 def table_key(body: Body) -> bytes:
@@ -48,7 +55,7 @@ def table_key(body: Body) -> bytes:
 def plan(bodies: list[Body], width: int) -> tuple[np.ndarray, int]:
     """``(perm, n_grouped)``: pack ``bodies[perm]``; its first ``n_grouped`` form groups of ``width``.
 
-    A group's spare lanes (``PARTIAL_MIN_SHARE``) repeat its last body, so
+    A group's spare lanes (``partial_min``) repeat its last body, so
     ``perm`` may hold an index more than once: a body's results are those of
     its first place in ``perm`` (``first_places``).  Groups keep the given
     order of their first members (evaluate gives the largest bodies first);
@@ -63,12 +70,11 @@ def plan(bodies: list[Body], width: int) -> tuple[np.ndarray, int]:
     for i, b in enumerate(bodies):
         by_key[table_key(b)].append(i)
     groups, rest = [], []
-    partial = int(np.ceil(PARTIAL_MIN_SHARE * width))
     for members in by_key.values():
         full = len(members) - len(members) % width
         groups += [members[j:j + width] for j in range(0, full, width)]
         left = members[full:]
-        if len(left) >= partial:
+        if left and len(left) >= partial_min(bodies[left[0]].n_cells, width):
             groups.append(left + [left[-1]] * (width - len(left)))
         else:
             rest += left

@@ -95,6 +95,10 @@ def test_plan_groups_only_bodies_with_the_same_tables(bases):
     assert grouped8 == 16  # 6 and 4 bodies: each at least 3 of 8 lanes, each a group with repeats
     _, none = lanes.plan(bodies[:2] + bodies[5:7], 8)
     assert none == 0  # 2 and 2: one body per work-item
+    big = blob_body(rng, 130, 7, muscles="ring")
+    assert lanes.partial_min(big.n_cells, 8) == 5 and lanes.partial_min(base.n_cells, 8) == 3
+    four = [clone(big, rng) for _ in range(4)]
+    assert lanes.plan(four, 8)[1] == 0 and lanes.plan(four + [clone(big, rng)], 8)[1] == 8  # big bodies: 5 of 8
     off, none = lanes.plan(bodies, 0)
     assert off.tolist() == list(range(10)) and none == 0  # lanes off: the order as given, no groups
     with pytest.raises(ValueError, match="lane width"):
