@@ -104,3 +104,30 @@ def search_history(info) -> dict:
     out = {k: np.asarray(h.get(k, nan), np.float64) for k in ("sigma_median", "sigma_min", "sigma_max", "novel", "plans")}
     out["swims"] = np.cumsum(h["swims"]).astype(np.float64) if "swims" in h else nan
     return out
+
+
+def paper_swims(config, generations: int) -> np.ndarray:
+    """(G,) cumulative fitness draws of the paper's ES: lam in generation 0, then lam + mu a generation with
+    es.reevaluate (300 + 299 x 345 = 103,455 by generation 299), the guard's dt / 2 swims not counted (they
+    do not count against es.swim_budget either)."""
+    es = config.es
+    per = es.lam + (es.mu if es.reevaluate else 0)
+    return es.lam + per * np.arange(generations, dtype=np.int64)
+
+
+def budget_generations(info, budgets) -> list:
+    """The last generation of run ``info`` (``runfile.RunInfo``) whose cumulative fitness draws stay within
+    each budget of ``budgets``, or None where the run has not spent it yet (a run stops at the first
+    generation that reaches its ``es.swim_budget``, so the generation before it is the one within).  A run file made before the
+    draws were stored counts them as the paper's ES makes them (``paper_swims``)."""
+    n = info.generations_done
+    swims = np.cumsum(info.history["swims"]) if "swims" in info.history else paper_swims(info.config, n)
+    spent = int(swims[-1]) if n else 0
+    out = []
+    for b in budgets:
+        if b < 0:
+            raise ValueError(f"a swim budget must not be negative, got {b}")
+        within = np.flatnonzero(swims <= b)
+        out.append(int(within[-1]) if len(within) and spent >= b else None)
+    return out
+

@@ -1,0 +1,64 @@
+"""results/search/finish.py, the search experiment's table at equal swim budgets, on tiny runs.
+
+The experiment's runs take many sittings; this script turns them into the
+table and figure of docs/search.md, so it runs here on tiny ones: two
+"paper ES" runs and a one-arm sweep with 2 draws per candidate, compared at
+budgets of 40 and 60 draws.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+
+from animat_cl import Config
+from animat_cl.analyze.progress import budget_generations
+from animat_cl.run import evolve
+from animat_cl.store import runfile
+from animat_cl.sweep.spec import load_spec, plan
+
+ROOT = Path(__file__).resolve().parents[2]
+TINY = {"es": {"mu": 3, "lam": 8, "generations": 6}, "swim": {"t_sim": 8.0}, "dev": {"steps": 7}}
+
+
+def load_finish():
+    spec = importlib.util.spec_from_file_location("search_finish", ROOT / "results" / "search" / "finish.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_finish_tables_the_runs_at_equal_budgets(tmp_path, make_evaluator):
+    base = Config().replace(**TINY)
+    ev = make_evaluator(base)
+    paper = tmp_path / "paper"
+    paper.mkdir()
+    for s in (1, 2):
+        evolve(paper / f"seed{s}.h5", base, s, evaluator=ev)
+    spec_path = tmp_path / "search.toml"
+    spec_path.write_text('seeds = [1, 2]\n[base.es]\nmu = 3\nlam = 8\ngenerations = 6\ndraws = 2\n'
+                         '[base.swim]\nt_sim = 8.0\n[base.dev]\nsteps = 7\n[grid]\n"es.parent_mean" = [true]\n')
+    (tmp_path / "search").mkdir()
+    for run in plan(load_spec(spec_path)):
+        evolve(tmp_path / "search" / run.filename, run.config, run.seed, evaluator=ev)
+    out = tmp_path / "figures"
+    assert load_finish().main(["--spec", str(spec_path), "--paper", str(paper), "--out", str(out),
+                               "--seeds", "3", "--budgets", "40,60"]) == 0
+    data = json.loads((out / "table.json").read_text())
+    for row in data["paper_es"]:
+        # 8 draws in generation 0, then 8 + 3 re-evaluated parents: cumulative 8, 19, 30, 41, 52, 63
+        assert row["generations"] == [2, 4]
+    for rows in data["arms"].values():
+        for row in rows:
+            info = runfile.read_info(row["run"])
+            assert row["generations"] == budget_generations(info, (40, 60))
+            assert row["generations"][0] is not None and row["mean"][0] > 0
+            assert row["swims"] == int(np.sum(info.history["swims"]))
+            for g, m in zip(row["generations"], row["mean"]):
+                assert (g is None) == (m is None)
+    md = (out / "table.md").read_text()
+    assert "| paper ES | 1 | 2 / 4 |" in md and "es.parent_mean=true" in md
+    assert (out / "budget.png").stat().st_size > 0
