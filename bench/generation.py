@@ -135,7 +135,7 @@ def swim_figures(bodies, config, device, split: bool, repeat: int) -> dict:
         ev_1 = Evaluator(config.replace(swim={"lanes": 0}), device=device)
         ev_1.evaluate(bodies[:1])
         t_one = min(ev_1.evaluate(bodies).seconds for _ in range(repeat))
-        out.update(lanes=config.swim.lanes, swim_one_body_s=round(t_one, 3), lanes_over_one_body=round(t / t_one, 3))
+        out.update(lanes=getattr(ev, "lanes", config.swim.lanes), swim_one_body_s=round(t_one, 3), lanes_over_one_body=round(t / t_one, 3))
     if split and "extra_options" in inspect.signature(Evaluator).parameters:
         for term, flag in SPLIT.items():
             ev_t = Evaluator(config, device=device, extra_options=[flag])

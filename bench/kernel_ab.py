@@ -93,7 +93,7 @@ def main():
     same = bool(np.array_equal(dist[0], dist[1], equal_nan=True))
     diff = np.abs(dist[0] - dist[1])
     print(json.dumps({
-        "bench": "kernel_ab", "a": str(args.a), "b": str(args.b), "lanes": [ev.config.swim.lanes for ev in evs],
+        "bench": "kernel_ab", "a": str(args.a), "b": str(args.b), "lanes": [ev.lanes for ev in evs],
         "population": f"{args.random} random genomes" if args.random else str(args.run), "legacy": args.legacy,
         "bodies": len(bodies), "cells": sum(b.n_cells for b in bodies), "cpgs": sum(b.n_cpg for b in bodies),
         "a_s": [round(t, 3) for t in times[0]], "b_s": [round(t, 3) for t in times[1]],

@@ -11,9 +11,9 @@
  *             that the one-body code does for its body, so every lane's result
  *             is bit for bit that body's result in the LW == 1 code.
  *
- * Vector loads go through pointer casts to under-aligned vector types: PoCL
- * 3.0 lowers vloadN/vstoreN and the vector sqrt to out-of-line calls, which
- * made a lane kernel 2-4x slower than the one-body code (docs/performance.md).
+ * Vector loads and the lane helpers: kernels/vector.h (PoCL 3.0 lowers
+ * vloadN/vstoreN and the vector sqrt to out-of-line calls, which made a lane
+ * kernel 2-4x slower than the one-body code; docs/performance.md).
  */
 #undef V
 #undef VB
@@ -26,6 +26,8 @@
 #undef VABS
 #undef VCLIP
 #undef ALL_BAD
+#undef LANE_OF
+#undef MASK_OF
 
 #if LW == 1
 #define V real                       /* one lane's value */
@@ -39,16 +41,20 @@
 #define VABS(x) FABS(x)
 #define VCLIP(x) clip1(x)
 #define ALL_BAD(b) (b)
+#define LANE_OF(v, l) (v)            /* lane l of a value */
+#define MASK_OF(v, l) (v)            /* lane l of a mask */
 #else
 #define V realv
 #define VB maskv
 #define LANE(f) f##_lanes
 #define EL(i) ((i) * VW)
-#define LD(p, i) (*(global const realv_u *)((p) + (i) * VW))
-#define ST(p, i, v) (*(global realv_u *)((p) + (i) * VW) = (v))
-#define LDU8(p, i) __builtin_convertvector(*(global const ucharv_u *)((p) + (i) * VW), realv)
+#define LD(p, i) VLOAD(p, i)
+#define ST(p, i, v) VSTORE(p, i, v)
+#define LDU8(p, i) VLOAD_U8(p, i)
 #define VSQRT(x) vsqrt(x)
 #define VABS(x) vabs(x)
 #define VCLIP(x) vclip1(x)
 #define ALL_BAD(b) all_set(b)
+#define LANE_OF(v, l) LANE_R(v, l)
+#define MASK_OF(v, l) LANE_M(v, l)
 #endif

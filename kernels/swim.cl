@@ -64,25 +64,21 @@
 
 /* One body per work-item. */
 #define LW 1
-#define LANE_OF(v, l) (v)
 #include "lanes.h"
 #include "forces.cl"   /* muscle_inputs, forces */
 #include "cpg.cl"      /* cpg_rhs */
 #include "unit.h"      /* swim_unit */
 #undef LW
-#undef LANE_OF
 
 #ifdef VW
 /* VW bodies per work-item, in the lanes of vector types. */
 #include "vector.h"
 #define LW VW
-#define LANE_OF(v, l) ((v)[l])
 #include "lanes.h"
 #include "forces.cl"
 #include "cpg.cl"
 #include "unit.h"
 #undef LW
-#undef LANE_OF
 #endif
 
 #define UNIT_ARGS n_steps, record_every, meta, state, cpg, partner, src, L0, out_len, in_idx, rc, rp, rn, rh, \

@@ -103,7 +103,7 @@ static void LANE(swim_unit)(const int id, const int n_steps, const int record_ev
 #define REC(l) (rec + meta[(id + l) * META_LEN + M_REC_OFF] + (step / record_every) * 2 * (n + k))
     for (; step < n_steps && !ALL_BAD(bad); ++step) {
         for (int l = 0; l < LW; ++l) {
-            if (LANE_OF(bad, l))
+            if (MASK_OF(bad, l))
                 continue;
             if (record_every > 0 && step % record_every == 0)
                 LANE(record)(REC(l), x, c, n, k, l);
@@ -190,12 +190,12 @@ static void LANE(swim_unit)(const int id, const int n_steps, const int record_ev
         }
 #endif
         for (int l = 0; l < LW; ++l)
-            if (LANE_OF(bad, l) && stop[l] < 0)
+            if (MASK_OF(bad, l) && stop[l] < 0)
                 stop[l] = step + 1;
     }
     const V cx = LANE(centre_x)(x, n), cy = LANE(centre_x)(x + EL(n), n);
     for (int l = 0; l < LW; ++l) {
-        if (!LANE_OF(bad, l)) {
+        if (!MASK_OF(bad, l)) {
             if (record_every > 0 && step % record_every == 0)
                 LANE(record)(REC(l), x, c, n, k, l);
             CHECK_FOLD(l)
@@ -203,7 +203,7 @@ static void LANE(swim_unit)(const int id, const int n_steps, const int record_ev
         com[4 * (id + l) + 2] = LANE_OF(cx, l);
         com[4 * (id + l) + 3] = LANE_OF(cy, l);
         status[2 * (id + l) + 0] = stop[l] < 0 ? step : stop[l];
-        status[2 * (id + l) + 1] = LANE_OF(bad, l) != 0;
+        status[2 * (id + l) + 1] = MASK_OF(bad, l) != 0;
         fold[id + l] = fold_at[l];
     }
 #undef CHECK_FOLD

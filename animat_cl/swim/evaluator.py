@@ -8,6 +8,7 @@ per ``Evaluator``, with the model constants of its ``Config`` compiled in.
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -87,8 +88,21 @@ class Evaluator:
         self.extra_options = list(extra_options)  # e.g. bench/generation.py's -DBENCH_NO_* cost split
         self.kernels = Path(kernels) if kernels is not None else kernel_dir()
         src = (self.kernels / "swim.cl").read_text()
-        self.program = cl.Program(self.context, src).build(options=self.build_options())
-        self.kernel = self.program.swim
+        self.lanes = self.config.swim.lanes
+        try:
+            self.program = cl.Program(self.context, src).build(options=self.build_options())
+            self.kernel = self.program.swim
+        except (cl.Error, AttributeError) as e:  # pyopencl names a missing kernel with an AttributeError
+            if not self.lanes:
+                raise
+            # Lanes are a speed setting (results are bit for bit the same without them): a compiler that
+            # cannot build them gets the one-body kernel.
+            warnings.warn(f"{self.device_name}: the lane kernel (swim.lanes = {self.lanes}) did not build, so "
+                          f"bodies swim one per work-item ({type(e).__name__}: {str(e).splitlines()[0][:200]})",
+                          RuntimeWarning, stacklevel=2)
+            self.lanes = 0
+            self.program = cl.Program(self.context, src).build(options=self.build_options())
+            self.kernel = self.program.swim
         self.is_cpu = bool(self.device.type & cl.device_type.CPU)
         self.max_launch_bytes = None  # None: launch_budget() from the device
         self.last_launches = 0
@@ -104,8 +118,8 @@ class Evaluator:
             opts.append("-DANIMAT_BUILTIN_MATH")
         if self.fold_check:
             opts.append("-DFOLD_CHECK")
-        if w.lanes:
-            opts.append(f"-DVW={w.lanes}")
+        if getattr(self, "lanes", w.lanes):
+            opts.append(f"-DVW={self.lanes}")
         opts += [f"-DM_{name.upper()}={i}" for i, name in enumerate(META)] + [f"-DMETA_LEN={len(META)}"]
         consts = {
             "STIFF": b.stiffness, "DAMP": b.damping, "SHORTF": b.rest_short / b.rest_normal - 1.0,
@@ -255,7 +269,7 @@ class Evaluator:
 
     def _swim_launch(self, chunk: list[Body], fold_every: int):
         """One launch of ``chunk``, lane groups formed as ``swim.lanes`` says; rows in ``chunk``'s order."""
-        width = self.config.swim.lanes
+        width = self.lanes
         perm, n_grouped = lanes.plan(chunk, width)
         batch = pack([chunk[i] for i in perm], self.config)
         table = lanes.units(batch, n_grouped, width) if width else None

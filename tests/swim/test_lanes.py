@@ -12,6 +12,9 @@ units in the same launch).
 
 from __future__ import annotations
 
+import shutil
+import warnings
+
 import numpy as np
 import pytest
 
@@ -137,3 +140,46 @@ def test_lanes_config_is_checked():
     with pytest.raises(ConfigError, match="lanes"):
         config_with(swim={"lanes": 3})
     assert config_with(swim={"lanes": 0}).swim.lanes == 0
+
+
+@pytest.mark.parametrize("precision", ["float64", "float32"])
+def test_the_portable_lane_path_is_bit_for_bit_the_one_body_code(device, bases, monkeypatch, precision):
+    """Off PoCL the lanes use only standard OpenCL C (vloadN, convert_*, the vector sqrt, all()):
+    built here as for another device, still every lane's result bit for bit."""
+    from test_device_paths import gpu_style
+
+    label, dev = device
+    swim = {"precision": precision, "t_sim": T_SIM}
+    one, _ = gpu_style(config_with(swim={**swim, "lanes": 0}), dev, monkeypatch)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        many, options = gpu_style(config_with(swim={**swim, "lanes": 8}), dev, monkeypatch)
+    if many.lanes == 0 and "Portable Computing Language" in label and precision == "float64":
+        # PoCL 3.0 builds this float64 program only now and then (the kernel is missing after a build that
+        # reports success); PoCL itself swims the ANIMAT_BUILTIN_MATH lanes, tested above
+        assert any("did not build" in str(w.message) for w in caught)
+        pytest.skip("PoCL 3.0 did not build the portable float64 lane kernel this time")
+    assert "-DANIMAT_BUILTIN_MATH" not in options and "-DVW=8" in options and many.lanes == 8
+    bodies = population(bases["synthetic"], 8, seed=11, phases=False)
+    a, b = one.evaluate(bodies), many.evaluate(bodies)
+    assert a.diverged.any() and not a.diverged.all()
+    assert np.array_equal(a.distance, b.distance, equal_nan=True)
+    assert np.array_equal(a.steps, b.steps) and np.array_equal(a.diverged, b.diverged)
+
+
+def test_a_lane_kernel_that_does_not_build_falls_back_to_one_body_per_work_item(device, bases, tmp_path):
+    """swim.lanes is a speed setting: a compiler that cannot build the lanes gets the one-body kernel, said."""
+    from animat_cl import Evaluator
+    from animat_cl.swim.device import kernel_dir
+
+    label, dev = device
+    broken = tmp_path / "kernels"
+    shutil.copytree(kernel_dir(), broken)
+    (broken / "vector.h").write_text('#error "this compiler has no lanes"\n')
+    cfg = config_with(swim={"precision": "float32", "t_sim": T_SIM, "lanes": 8})
+    with pytest.warns(RuntimeWarning, match="did not build, so bodies swim one per work-item"):
+        ev = Evaluator(cfg, device=dev, kernels=broken)
+    assert ev.lanes == 0 and "-DVW=8" not in ev.build_options()
+    bodies = population(bases["synthetic"], 4, seed=3, phases=False)
+    ref = Evaluator(cfg.replace(swim={"lanes": 0}), device=dev)
+    assert np.array_equal(ev.evaluate(bodies).distance, ref.evaluate(bodies).distance, equal_nan=True)
