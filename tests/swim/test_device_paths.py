@@ -22,7 +22,13 @@ SCHEMES = (("rk4", 0.08), ("semi-implicit-euler", 0.02))
 
 
 def gpu_style(cfg, dev, monkeypatch) -> tuple[Evaluator, list]:
-    """An evaluator built and launched as for a non-PoCL, non-CPU device, and the options it was built with."""
+    """An evaluator built and launched as for a non-PoCL, non-CPU device, and the options it was built with.
+
+    In float64 without lanes: PoCL 3.0 compiles the portable float64 lane kernel (the one other devices
+    build) for minutes and gigabytes at a work-group size above 1, or leaves its kernel out; PoCL itself
+    swims its own lanes, and test_lanes.py holds the portable ones to the one-body code in float32."""
+    if cfg.swim.precision == "float64" and "Portable Computing Language" in dev.platform.name:
+        cfg = cfg.replace(swim={"lanes": 0})
     with monkeypatch.context() as m:
         m.setattr(evaluator_module, "POCL_PLATFORM", "no platform has this name")
         ev = Evaluator(cfg, device=dev)

@@ -142,23 +142,20 @@ def test_lanes_config_is_checked():
     assert config_with(swim={"lanes": 0}).swim.lanes == 0
 
 
-@pytest.mark.parametrize("precision", ["float64", "float32"])
-def test_the_portable_lane_path_is_bit_for_bit_the_one_body_code(device, bases, monkeypatch, precision):
+def test_the_portable_lane_path_is_bit_for_bit_the_one_body_code(device, bases, monkeypatch):
     """Off PoCL the lanes use only standard OpenCL C (vloadN, convert_*, the vector sqrt, all()):
-    built here as for another device, still every lane's result bit for bit."""
+    built here as for another device, still every lane's result bit for bit.  In float32: PoCL 3.0
+    cannot build the portable float64 program reliably (test_device_paths.gpu_style)."""
     from test_device_paths import gpu_style
 
     label, dev = device
+    precision = "float32"
     swim = {"precision": precision, "t_sim": T_SIM}
     one, _ = gpu_style(config_with(swim={**swim, "lanes": 0}), dev, monkeypatch)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         many, options = gpu_style(config_with(swim={**swim, "lanes": 8}), dev, monkeypatch)
-    if many.lanes == 0 and "Portable Computing Language" in label and precision == "float64":
-        # PoCL 3.0 builds this float64 program only now and then (the kernel is missing after a build that
-        # reports success); PoCL itself swims the ANIMAT_BUILTIN_MATH lanes, tested above
-        assert any("did not build" in str(w.message) for w in caught)
-        pytest.skip("PoCL 3.0 did not build the portable float64 lane kernel this time")
+    assert not any("did not build" in str(w.message) for w in caught)
     assert "-DANIMAT_BUILTIN_MATH" not in options and "-DVW=8" in options and many.lanes == 8
     bodies = population(bases["synthetic"], 8, seed=11, phases=False)
     a, b = one.evaluate(bodies), many.evaluate(bodies)
