@@ -20,14 +20,14 @@
 #ifdef USE_FP64
 typedef CAT(double, VW) realv;
 typedef CAT(long, VW) maskv;         /* what a comparison of realv gives */
-#define CAT_MASK_SCALAR long
+#define MASK_SCALAR long          /* a lane of maskv */
 #define AS_MASK(x) CAT(as_long, VW)(x)
 #define AS_REAL(x) CAT(as_double, VW)(x)
 #define SIGN_OFF 0x7fffffffffffffffL
 #else
 typedef CAT(float, VW) realv;
 typedef CAT(int, VW) maskv;
-#define CAT_MASK_SCALAR int
+#define MASK_SCALAR int
 #define AS_MASK(x) CAT(as_int, VW)(x)
 #define AS_REAL(x) CAT(as_float, VW)(x)
 #define SIGN_OFF 0x7fffffff
@@ -51,7 +51,7 @@ typedef ucharv ucharv_u __attribute__((aligned(1)));
 #endif
 /* A lane by a variable index, through a union (no vector subscripts in OpenCL C). */
 typedef union { realv v; real s[VW]; } realv_lanes;
-typedef union { maskv v; CAT_MASK_SCALAR s[VW]; } maskv_lanes;
+typedef union { maskv v; MASK_SCALAR s[VW]; } maskv_lanes;
 inline real lane_r(const realv v, const int l) { realv_lanes u; u.v = v; return u.s[l]; }
 inline int lane_m(const maskv v, const int l) { maskv_lanes u; u.v = v; return u.s[l] != 0; }
 #define LANE_R(v, l) lane_r(v, l)

@@ -90,8 +90,7 @@ class Evaluator:
         src = (self.kernels / "swim.cl").read_text()
         self.lanes = self.config.swim.lanes
         try:
-            self.program = cl.Program(self.context, src).build(options=self.build_options())
-            self.kernel = self.program.swim
+            self._build(src)
         except (cl.Error, AttributeError) as e:  # pyopencl names a missing kernel with an AttributeError
             if not self.lanes:
                 raise
@@ -101,11 +100,17 @@ class Evaluator:
                           f"bodies swim one per work-item ({type(e).__name__}: {str(e).splitlines()[0][:200]})",
                           RuntimeWarning, stacklevel=2)
             self.lanes = 0
-            self.program = cl.Program(self.context, src).build(options=self.build_options())
-            self.kernel = self.program.swim
+            self._build(src)
         self.is_cpu = bool(self.device.type & cl.device_type.CPU)
         self.max_launch_bytes = None  # None: launch_budget() from the device
         self.last_launches = 0
+
+    def _build(self, src: str) -> None:
+        """``program`` and ``kernel`` from swim.cl's source, with ``build_options()``."""
+        import pyopencl as cl
+
+        self.program = cl.Program(self.context, src).build(options=self.build_options())
+        self.kernel = self.program.swim
 
     def build_options(self) -> list[str]:
         """Compiler options: precision, layout indices and the model constants."""
@@ -118,7 +123,7 @@ class Evaluator:
             opts.append("-DANIMAT_BUILTIN_MATH")
         if self.fold_check:
             opts.append("-DFOLD_CHECK")
-        if getattr(self, "lanes", w.lanes):
+        if self.lanes:
             opts.append(f"-DVW={self.lanes}")
         opts += [f"-DM_{name.upper()}={i}" for i, name in enumerate(META)] + [f"-DMETA_LEN={len(META)}"]
         consts = {
@@ -143,7 +148,7 @@ class Evaluator:
         return opts + self.extra_options
 
     def _run(self, batch: Batch, record_every: int, fold_every: int = 0, unit_table=None):
-        """One launch; ``unit_table`` (U, 2) from ``lanes.units`` (default: one body per work-item)."""
+        """One launch; ``unit_table`` (U, 2) from ``lanes.units`` (default: ``lanes.one_per_body``)."""
         import pyopencl as cl
 
         mf = cl.mem_flags
@@ -176,8 +181,7 @@ class Evaluator:
         fold_d = scratch(n_bodies, np.int32)
         fold_t = np.float64 if self.fold_check else real  # evaluate refuses fold_every without fold_check
         if unit_table is None:
-            unit_table = np.column_stack([np.arange(n_bodies), np.ones(n_bodies, np.int64)])
-        unit_table = np.asarray(unit_table, np.int32)
+            unit_table = lanes.one_per_body(0, n_bodies)
         args = dict(
             n_units=np.int32(len(unit_table)), n_steps=np.int32(n_steps), record_every=np.int32(record_every),
             units=buf(unit_table), meta=buf(batch.meta), state=state, cpg=cpg, partner=buf(batch.partner), src=buf(batch.src),
@@ -272,10 +276,8 @@ class Evaluator:
         width = self.lanes
         perm, n_grouped = lanes.plan(chunk, width)
         batch = pack([chunk[i] for i in perm], self.config)
-        table = lanes.units(batch, n_grouped, width) if width else None
-        if table is not None:
-            batch = lanes.interleave(batch, table, width)
-        com, status, _, fold = self._run(batch, 0, fold_every, table)
+        table = lanes.units(batch, n_grouped, width)
+        com, status, _, fold = self._run(lanes.interleave(batch, table, width), 0, fold_every, table)
         back = lanes.first_places(perm)
         return com[back], status[back], fold[back]
 

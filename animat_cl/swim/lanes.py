@@ -113,20 +113,26 @@ def _same_tables(batch: Batch, first: int, width: int) -> bool:
     return True
 
 
+def one_per_body(start: int, stop: int) -> np.ndarray:
+    """(stop - start, 2) int32 work-items of bodies start .. stop - 1, one body each."""
+    b = np.arange(start, stop, dtype=np.int32)
+    return np.column_stack([b, np.ones_like(b)])
+
+
 def units(batch: Batch, n_grouped: int, width: int) -> np.ndarray:
     """(U, 2) int32 work-items: first body and lanes (``width`` for a group, 1 for one body).
 
     A planned group whose packed tables differ after all (``table_key`` is a
-    hash) becomes ``width`` one-body units.
+    hash) becomes ``width`` one-body units; with ``width`` 0, every body is one.
     """
     out = []
-    for first in range(0, n_grouped, width):
+    for first in range(0, n_grouped, width or 1):
         if _same_tables(batch, first, width):
-            out.append((first, width))
+            out.append(np.array([[first, width]], np.int32))
         else:
-            out += [(b, 1) for b in range(first, first + width)]
-    out += [(b, 1) for b in range(n_grouped, batch.n_bodies)]
-    return np.array(out, np.int32).reshape(-1, 2)
+            out.append(one_per_body(first, first + width))
+    out.append(one_per_body(n_grouped, batch.n_bodies))
+    return np.concatenate(out)
 
 
 def _lane_fastest(a: np.ndarray, starts: np.ndarray, length: np.ndarray, width: int) -> np.ndarray:
