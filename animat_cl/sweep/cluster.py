@@ -304,7 +304,9 @@ def _run_on(client, distributed, todo, out_dir: Path, device, progress: Progress
                                 priority=len(ordered) - i,
                                 key=f"animat-cl-{run.name}-{tag}", retries=RETRIES, pure=False)
             futures[fut.key] = (fut, run)
-        ac = distributed.as_completed([f for f, _ in futures.values()])
+        # this client's loop: as_completed's default is the newest client's, and when that one
+        # closes first (another sweep in this process) the futures are never reported done
+        ac = distributed.as_completed([f for f, _ in futures.values()], loop=client.loop)
         left = len(futures)
         while not ac.is_empty():
             batch = ac.next_batch(block=False)

@@ -200,6 +200,43 @@ def test_two_sweeps_at_once_into_one_folder(cluster, solo_histories, tmp_path):
     assert not list(out.glob("*.tmp")) and not list(out.glob(".*.new*"))
 
 
+def test_a_sweep_outlives_a_newer_client_in_its_process(cluster, solo_histories, tmp_path):
+    # a sweep on client A while a newer client B of the same process closes mid-sweep: the sweep
+    # waits for its futures on A's event loop, not on the newest client's (which dies with B);
+    # on B's loop its finished futures were never reported and two sweeps in one process hung
+    distributed = pytest.importorskip("distributed")
+    address, _ = cluster
+    spec = write_spec(tmp_path)
+    a = distributed.Client(address, timeout=START_LIMIT_S)  # not `with`: that makes it the current client
+    b = distributed.Client(address, timeout=START_LIMIT_S)
+    try:
+        assert distributed.default_client() is b  # the newer one is the default
+
+        def close_b(ev):
+            if ev["event"] == "start" and b.status != "closed":
+                b.close()
+
+        rows, errors = [], []
+
+        def sweep():
+            try:
+                rows.extend(run_sweep(spec, client=a, on_progress=close_b))
+            except BaseException as e:  # noqa: BLE001 - reported below
+                errors.append(e)
+
+        t = threading.Thread(target=sweep, daemon=True)
+        t.start()
+        t.join(timeout=120)  # the two tiny runs take seconds
+        assert not t.is_alive(), "the sweep never saw its runs finish"
+    finally:
+        b.close()
+        a.close()
+    assert not errors, errors
+    assert [r["generations"] for r in rows] == [3, 3]
+    assert same(histories(tmp_path / "sweep", ["seed5", "seed6"]),
+                {n: solo_histories[n] for n in ("seed5", "seed6")})
+
+
 def test_a_second_spec_adds_its_runs_and_leaves_the_first_alone(cluster, solo_histories, tmp_path):
     address, _ = cluster
     first = write_spec(tmp_path, seeds=(5, 6), name="first.toml")
