@@ -34,12 +34,12 @@ def generation_row(offspring: es.Population, state: es.ESState, stats: dict) -> 
     """The statistics of one generation, named and typed as ``store.layout.GEN_SCALARS`` and ``GEN_SEARCH``.
 
     ``offspring``: the evaluated offspring; ``state``: the state after
-    selection (its first parent is the best); ``stats``: next_generation's
+    selection (``es.best_of``: its best parent, or the champion before a restart); ``stats``: next_generation's
     (the seconds develop, build, swim and total; novel, plans and swims where
     known).  Pure: the run file writes the row as it is, and the CLI prints it.
     """
     qd = isinstance(state, me.MEState)
-    best = me.best_row(state.elites, offspring) if qd else state.parents.take([0])
+    best = me.best_row(state.elites, offspring) if qd else es.best_of(state)
     fit = offspring.fitness
     values = {
         "best_fitness": best.fitness[0], "median_fitness": np.nanmedian(np.where(np.isnan(fit), np.inf, fit)),

@@ -98,11 +98,12 @@ def robust_progress(path, every: int, n_seeds: int = ROBUST_SEEDS, evaluator=Non
 def search_history(info) -> dict:
     """The search figures of a run's ``runfile.RunInfo``, (G,) arrays: sigma_median, sigma_min, sigma_max,
     novel and plans (NaN where the file has none: made before they were stored), swims (cumulative; NaN
-    likewise)."""
+    likewise), restarts (cumulative, ``es.restart_after``; 0 where not stored)."""
     h, n = info.history, info.generations_done
     nan = np.full(n, np.nan)
     out = {k: np.asarray(h.get(k, nan), np.float64) for k in ("sigma_median", "sigma_min", "sigma_max", "novel", "plans")}
     out["swims"] = np.cumsum(h["swims"]).astype(np.float64) if "swims" in h else nan
+    out["restarts"] = np.asarray(h["restarts"], np.float64) if "restarts" in h else np.zeros(n)
     return out
 
 

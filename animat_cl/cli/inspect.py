@@ -62,7 +62,7 @@ def info(args) -> int:
             "median_fitness": floats(h["median_fitness"]), "swimmers": [int(x) for x in h["swimmers"]],
             "seconds_total": floats(h["seconds_total"]),
             **{k: floats(h[k]) for k in ("sigma_min", "sigma_median", "sigma_max", "novel") if k in h},
-            **{k: [int(x) for x in h[k]] for k in ("plans", "swims", "elites", "inserted") if k in h},
+            **{k: [int(x) for x in h[k]] for k in ("plans", "swims", "restarts", "elites", "inserted") if k in h},
             **{k: floats(h[k]) for k in ("qd_score", "coverage", "best_objective") if k in h},
             "search": _search_settings(es), "algorithm": info.config.search.algorithm, "swims_done": info.swims_done, "finished": info.finished,
             **_robust_keys(info.robust)}))
@@ -87,6 +87,10 @@ def info(args) -> int:
             print(f"  offspring with a new body plan: {share} (median of the last {len(recent)} generations); "
                   f"{int(h['plans'][g])} plans among the offspring of generation {g}; "
                   f"{info.swims_done} fitness draws in all")
+        if es.restart_after and "restarts" in h:
+            at = np.flatnonzero(np.diff(np.r_[0, h["restarts"]]) > 0)
+            print(f"  restarts: {int(h['restarts'][g])}" + (f", after generation{'s' if len(at) > 1 else ''} "
+                                                             f"{', '.join(map(str, at))}" if len(at) else ""))
     if "qd_score" in h and info.generations_done:
         g = info.generations_done - 1
         print(f"  archive after generation {g}: {int(h['elites'][g])} elites, coverage {h['coverage'][g]:.0%}, "
@@ -102,7 +106,7 @@ def info(args) -> int:
 
 def _search_settings(es) -> dict:
     return {k: getattr(es, k) for k in ("draws", "parent_mean", "novel_target", "novel_gain", "plan_quota",
-                                        "swim_budget")}
+                                        "restart_after", "restart_gain", "swim_budget")}
 
 
 def _search_text(config) -> str:
@@ -121,6 +125,9 @@ def _search_text(config) -> str:
         on.append(f"step-size floor steered to {es.novel_target:.0%} new body plans")
     if es.plan_quota:
         on.append(f"at most {es.plan_quota} parents per body plan")
+    if es.restart_after:
+        on.append(f"a restart from random genomes after {es.restart_after} generations without a "
+                  f"{es.restart_gain:.0%} gain")
     return "the paper's ES" + (" with " + ", ".join(on) if on else "")
 
 

@@ -48,6 +48,8 @@ LEGACY = {
     "es.novel_target": 0.0,            # the step-size floor is es.sigma_min
     "es.novel_gain": 2.0,
     "es.plan_quota": 0,                # no limit on parents of one body plan
+    "es.restart_after": 0,             # no restarts: one population for the whole run
+    "es.restart_gain": 0.05,
     "es.swim_budget": 0,               # no swim budget: es.generations alone ends a run
     "search.algorithm": "es",          # the evolution strategy
 }

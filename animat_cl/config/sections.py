@@ -215,6 +215,12 @@ class ESConfig(_Section):
                            "novel share)), within [es.sigma_min, es.sigma_init]", lo=0.0)
     plan_quota: int = _f(0, "at most this many of the es.mu parents share one body plan (the rest of the best go "
                          "on, plan by plan); 0: no limit, as the paper (docs/search.md)", lo=0)
+    restart_after: int = _f(0, "restart the search from random genomes (as generation 0) when the best parent's "
+                            "fitness has not gained es.restart_gain in this many generations; the best parent so far "
+                            "is kept as the run's champion, outside selection (docs/search.md); 0: never, as the "
+                            "paper", lo=0)
+    restart_gain: float = _f(0.05, "the relative gain in the best parent's fitness that counts as progress for "
+                             "es.restart_after", lo=0.0)
     swim_budget: int = _f(0, "end the run after the generation in which its fitness draws (run file 'swims': "
                           "offspring, re-evaluated parents, extra draws) reach this many, even before es.generations; "
                           "0: no budget (docs/search.md)", lo=0)

@@ -39,10 +39,13 @@ def plot_search(infos: list, progress: list, path: Path) -> Path:
             stored = True
             c.plot(g, h["novel"], color=col, label=f"{label}: new plans")
             c2.plot(g, h["plans"], color=col, ls=":", lw=1)
+        for r in np.flatnonzero(np.diff(np.r_[0, h["restarts"]]) > 0):  # es.restart_after: a fresh population
+            for ax in (a, b, c):
+                ax.axvline(r + 0.5, color=col, ls="--", lw=0.8, alpha=0.6)
     n_seeds = progress[0].n_seeds if progress else 30
     a.set_ylabel("best's distance\n(body units)")
-    a.set_title(f"(a) the best's mean over {n_seeds} eval seeds (dots, band: one sd) and its stored draw (faint)",
-                fontsize=9)
+    a.set_title(f"(a) the best's mean over {n_seeds} eval seeds (dots, band: one sd) and its stored draw (faint); "
+                "dashed: restarts", fontsize=9)
     a.set_ylim(bottom=0)
     a.legend(fontsize=8, loc="best")
     b.set_yscale("log")

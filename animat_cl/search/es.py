@@ -21,6 +21,7 @@ is part of ``ESState`` (and of every checkpoint).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -105,14 +106,24 @@ class Population:
 @dataclass
 class ESState:
     """generation: generations completed (0 = nothing evaluated yet);
-    parents: the current parents, best first (None before generation 0);
-    rng: the run's generator; sigma_floor: the step-size floor steered by
-    ``es.novel_target`` (``steer_floor``; None: ``es.sigma_min``)."""
+    parents: the current parents, best first (None before generation 0,
+    and after a restart); rng: the run's generator; sigma_floor: the
+    step-size floor steered by ``es.novel_target`` (``steer_floor``; None:
+    ``es.sigma_min``).  With ``es.restart_after`` (``restart``): champion,
+    the best parent of the populations before the last restart (one
+    individual, None before the first); mark, the best parent's fitness at
+    its last gain of ``es.restart_gain`` (None: none yet in this
+    population), made at generation ``mark_generation``; restarts, how many
+    so far."""
 
     generation: int
     parents: Population | None
     rng: np.random.Generator
     sigma_floor: float | None = None
+    champion: Population | None = None
+    mark: float | None = None
+    mark_generation: int = 0
+    restarts: int = 0
 
 
 def new_state(seed: int) -> ESState:
@@ -229,7 +240,7 @@ def tell(state: ESState, offspring: Population, assessment, config: Config,
                                  held=pool.plan[elite] if pool.plan is not None and es.plan_quota else None)
         chosen = np.asarray(chosen, np.int64)
         nxt = pool.take(chosen[rank(pool.fitness[chosen])])  # best first
-    return ESState(state.generation + 1, nxt, state.rng, state.sigma_floor)
+    return dataclasses.replace(state, generation=state.generation + 1, parents=nxt)
 
 
 def _select(order: np.ndarray, plans: np.ndarray | None, k: int, quota: int, held=None) -> list[int]:
@@ -283,3 +294,42 @@ def steer_floor(state: ESState, novel: float, config: Config) -> float | None:
         return state.sigma_floor
     floor *= float(np.exp(es.novel_gain * (es.novel_target - novel)))
     return float(min(max(floor, es.sigma_min), es.sigma_init))
+
+
+def _better(a: float, b: float) -> bool:
+    """Fitness ``a`` ranks before ``b`` (lower; NaN ranks worst)."""
+    return not np.isnan(a) and (np.isnan(b) or a < b)
+
+
+def best_of(state: ESState) -> Population:
+    """The run's best individual after a generation (one row): the best parent, or the champion of the
+    populations before a restart when its fitness ranks before the best parent's."""
+    if state.parents is None:  # just restarted
+        return state.champion
+    best = state.parents.take([0])
+    if state.champion is not None and _better(float(state.champion.fitness[0]), float(best.fitness[0])):
+        return state.champion
+    return best
+
+
+def restart(state: ESState, config: Config) -> ESState:
+    """After ``tell``: the state itself, or, when the best parent's fitness has not gained
+    ``es.restart_gain`` (relative) in ``es.restart_after`` generations, a restarted one.
+
+    A gain is a fitness below ``mark - restart_gain |mark|`` (fitness is minimised: -distance for
+    a swimmer); the generation that makes one sets the new mark.  A restart keeps the run's best
+    so far as the champion (``best_of``), outside selection, drops the parents (the next ``ask``
+    draws random genomes, as in generation 0, from the run's generator) and resets the step-size
+    floor.  The restart of IPOP/BIPOP-CMA-ES (Auger & Hansen 2005) without the larger population:
+    a population converged on one body plan does not leave it (docs/search.md).
+    """
+    es = config.es
+    if not es.restart_after or state.parents is None:
+        return state
+    best = float(state.parents.fitness[0])
+    if state.mark is None or _better(best, state.mark - es.restart_gain * abs(state.mark)):
+        return dataclasses.replace(state, mark=best, mark_generation=state.generation)
+    if state.generation - state.mark_generation < es.restart_after:
+        return state
+    return dataclasses.replace(state, parents=None, champion=best_of(state), mark=None,
+                               mark_generation=state.generation, sigma_floor=None, restarts=state.restarts + 1)

@@ -27,7 +27,8 @@ from animat_cl.search.plan import distinct, novel_share
 def next_generation(state: es.ESState, config: Config, evaluator, workers: int = 1
                     ) -> tuple[es.ESState, es.Population, dict]:
     """One generation: ask, assess (offspring and, with ``es.reevaluate``, the parents), guard, more
-    draws for the candidates (``es.draws``), tell, and the step-size floor steered (``es.novel_target``).
+    draws for the candidates (``es.draws``), tell, the step-size floor steered (``es.novel_target``),
+    and maybe a restart (``es.restart_after``).
 
     Returns ``(state after selection, evaluated offspring, stats)``; stats has
     the seconds develop, build, swim and total, ``novel`` (share of offspring
@@ -55,9 +56,10 @@ def next_generation(state: es.ESState, config: Config, evaluator, workers: int =
         novel = novel_share(a.plan[: len(offspring)], parents.plan[offspring.parent])
     state = es.tell(state, offspring, a, config, parents=again)
     state = dataclasses.replace(state, sigma_floor=es.steer_floor(state, novel, config))
+    state = es.restart(state, config)
     stats = {"develop": a.seconds_develop, "build": a.seconds_build, "swim": a.seconds_swim,
              "total": time.perf_counter() - t0, "novel": novel, "plans": distinct(a.plan[: len(offspring)]),
-             "swims": a.swims}
+             "swims": a.swims, "restarts": state.restarts}
     return state, offspring.with_results(a), stats
 
 
@@ -82,5 +84,5 @@ def map_elites_generation(state: me.MEState, config: Config, evaluator, workers:
     new, offspring, told = me.tell(state, asked, a, config, admitted, measures)
     stats = {"develop": a.seconds_develop, "build": a.seconds_build, "swim": a.seconds_swim + t_guard,
              "total": time.perf_counter() - t0, "novel": novel, "plans": distinct(plans), "swims": a.swims,
-             **me.archive_stats(new.elites, config), "inserted": told["inserted"]}
+             "restarts": 0, **me.archive_stats(new.elites, config), "inserted": told["inserted"]}
     return new, offspring, stats

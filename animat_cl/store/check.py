@@ -35,17 +35,25 @@ def check_structure(f: h5py.File, path, config: Config) -> int:
     want.update({f"best/{n}": (done,) for n in BEST + (BEST_SEED_DISTANCE,) if n in BEST or f"best/{n}" in f})
     want["best/genomes/offsets"] = (done + 1,)
     qd = config.search.algorithm == "map-elites"
-    group = "checkpoint/archive" if qd else "checkpoint/parents"
+    groups = []  # the checkpoint's genome groups
     if done and qd:
+        group = "checkpoint/archive"
         n = f[f"{group}/objective"].shape[0] if f"{group}/objective" in f else 0
         want.update({f"{group}/{name}": (n,) for name in ARCHIVE_ABOUT})
         want[f"{group}/measures"] = (n, 2)
         want[f"{group}/genomes/offsets"] = (n + 1,)
+        groups.append(f"{group}/genomes")
     elif done:
-        want.update({f"checkpoint/parents/{n}": (mu,) for n in POP_ABOUT})
-        want.update({f"checkpoint/parents/{n}": (mu,) for n in POP_OPTIONAL if f"checkpoint/parents/{n}" in f})
-        want["checkpoint/parents/genomes/offsets"] = (mu + 1,)
-    for gname in ("best/genomes",) + ((f"{group}/genomes",) if done else ()):
+        # just after a restart (es.restart_after) the checkpoint holds the champion and no parents
+        restarted = "checkpoint/champion" in f and "checkpoint/parents" not in f
+        pops = ([] if restarted else [("checkpoint/parents", mu)]) + \
+               ([("checkpoint/champion", 1)] if "checkpoint/champion" in f else [])
+        for group, n in pops:
+            want.update({f"{group}/{name}": (n,) for name in POP_ABOUT})
+            want.update({f"{group}/{name}": (n,) for name in POP_OPTIONAL if f"{group}/{name}" in f})
+            want[f"{group}/genomes/offsets"] = (n + 1,)
+            groups.append(f"{group}/genomes")
+    for gname in ("best/genomes", *groups):
         units = f[gname]["kinds"].shape[0] if f"{gname}/kinds" in f else 0
         want[f"{gname}/kinds"] = (units,)
         want[f"{gname}/values"] = (units, 6)
@@ -55,7 +63,7 @@ def check_structure(f: h5py.File, path, config: Config) -> int:
         if f[name].shape != shape:
             raise damaged(f"{name} has shape {f[name].shape}, expected {shape} "
                           f"({done} generations, mu {mu}, lambda {lam})")
-    for gname in ("best/genomes",) + ((f"{group}/genomes",) if done else ()):
+    for gname in ("best/genomes", *groups):
         off = f[gname]["offsets"][()]
         if off[0] != 0 or np.any(np.diff(off) < 0) or off[-1] != f[gname]["kinds"].shape[0]:
             raise damaged(f"{gname}/offsets do not index {gname}/kinds")

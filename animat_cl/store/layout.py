@@ -41,6 +41,7 @@ GEN_SEARCH = (
     ("plans", "i4", "distinct body plans among the offspring"),
     ("swims", "i4", "fitness draws made (offspring, re-evaluated parents, extra draws of es.draws): the swim budget "
                     "spent"),
+    ("restarts", "i4", "restarts of the ES so far, after this generation (es.restart_after; 0 without)"),
 )
 
 # Per generation of a MAP-Elites run (search.algorithm = "map-elites"; docs/run-file.md)

@@ -30,7 +30,7 @@ from animat_cl.config import Config
 from animat_cl.errors import RunFileError, UserError
 from animat_cl.organism.genome import Genome
 from animat_cl.search.cases import CASES
-from animat_cl.search.es import ESState, Population, new_state
+from animat_cl.search.es import ESState, Population, best_of, new_state
 from animat_cl.store import check, filesafe
 from animat_cl.search import map_elites
 from animat_cl.store.groups import read_archive, read_population, write_archive, write_population
@@ -238,7 +238,7 @@ def append_generation(path, offspring: Population, state, row: dict, target: int
     if not set(names) <= set(row) or not set(row) <= set(names + search):
         raise ValueError(f"append_generation: the row must have the GEN_SCALARS {names} (and may have {search}), "
                          f"got {sorted(row)}")
-    best = map_elites.best_row(state.elites, offspring) if qd else state.parents.take([0])
+    best = map_elites.best_row(state.elites, offspring) if qd else best_of(state)
 
     def fill(f):
         gen = f["generations"]
@@ -275,7 +275,14 @@ def append_generation(path, offspring: Population, state, row: dict, target: int
         else:
             if state.sigma_floor is not None:
                 cp.attrs["sigma_floor"] = float(state.sigma_floor)
-            write_population(cp.create_group("parents"), state.parents)
+            if state.parents is not None:  # none just after a restart
+                write_population(cp.create_group("parents"), state.parents)
+            if state.champion is not None:
+                write_population(cp.create_group("champion"), state.champion)
+            if state.restarts or state.mark is not None:
+                cp.attrs.update(restarts=int(state.restarts), mark_generation=int(state.mark_generation))
+                if state.mark is not None:
+                    cp.attrs["mark"] = float(state.mark)
         f.attrs["generations_done"] = state.generation
         if target is not None:
             f.attrs["target_generations"] = int(target)
@@ -360,7 +367,10 @@ def load_state(path):
             if _map_elites(config):
                 return map_elites.MEState(int(cp.attrs["generation"]), read_archive(cp["archive"]), rng)
             floor = float(cp.attrs["sigma_floor"]) if "sigma_floor" in cp.attrs else None
-            return ESState(int(cp.attrs["generation"]), read_population(cp["parents"]), rng, floor)
+            return ESState(int(cp.attrs["generation"]), read_population(cp["parents"]) if "parents" in cp else None,
+                           rng, floor, read_population(cp["champion"]) if "champion" in cp else None,
+                           float(cp.attrs["mark"]) if "mark" in cp.attrs else None,
+                           int(cp.attrs.get("mark_generation", 0)), int(cp.attrs.get("restarts", 0)))
         except READ_ERRORS as e:
             raise RunFileError(f"run file {path}: checkpoint unreadable ({_one_line(e)})") from None
 

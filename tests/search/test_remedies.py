@@ -3,6 +3,7 @@ floor, the plan quota and the swim budget; each checked by hand or against its d
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import json
 import math
@@ -263,3 +264,76 @@ def test_the_paper_es_makes_the_same_selections_with_and_without_the_plan_bookke
     assert st.sigma_floor is None and st.parents.draws is None
     h = runfile.read_info(path).history
     assert h["swims"].tolist() == [24, 30, 30]
+
+
+# ------------------------------------------------------------ restarts
+
+def _state_with_best(fitness, generation, **kw):
+    parents = _pop(["p0", "p1"], [fitness, fitness + 1.0])
+    return es.ESState(generation, parents, np.random.Generator(np.random.PCG64(0)), **kw)
+
+
+def test_restart_marks_gains_and_restarts_after_a_stall_by_hand():
+    cfg = Config().replace(es={"restart_after": 3, "restart_gain": 0.1})
+    s = es.restart(_state_with_best(-50.0, 1), cfg)          # the first mark
+    assert (s.mark, s.mark_generation, s.restarts) == (-50.0, 1, 0)
+    s = es.restart(dataclasses.replace(s, generation=3, parents=_pop(["a", "b"], [-54.0, -1.0])), cfg)
+    assert s.mark == -50.0 and s.parents is not None        # 8 %: below the 10 % gain, no new mark
+    s = es.restart(dataclasses.replace(s, generation=3, parents=_pop(["a", "b"], [-55.5, -1.0])), cfg)
+    assert (s.mark, s.mark_generation) == (-55.5, 3)         # 11 %: a gain
+    s = es.restart(dataclasses.replace(s, generation=5, parents=_pop(["c", "d"], [-60.0, -1.0])), cfg)
+    assert s.parents is not None and s.mark == -55.5         # 2 generations without a gain: not yet
+    s = dataclasses.replace(s, sigma_floor=0.01)
+    r = es.restart(dataclasses.replace(s, generation=6), cfg)  # 3: a restart
+    assert r.parents is None and r.restarts == 1 and r.mark is None and r.sigma_floor is None
+    assert r.champion.genomes == ["c"] and r.champion.fitness.tolist() == [-60.0]
+    assert es.best_of(r).genomes == ["c"]                      # until the new population has parents
+
+
+def test_best_of_is_the_champion_only_while_it_ranks_first():
+    champion = _pop(["champ"], [-70.0])
+    worse = _state_with_best(-40.0, 9, champion=champion)
+    better = _state_with_best(-80.0, 9, champion=champion)
+    assert es.best_of(worse).genomes == ["champ"] and es.best_of(better).genomes == ["p0"]
+    nan_best = dataclasses.replace(worse, parents=_pop(["x"], [np.nan]))
+    assert es.best_of(nan_best).genomes == ["champ"]          # NaN ranks worst
+    assert es.best_of(_state_with_best(-40.0, 9)).genomes == ["p0"]
+
+
+def test_restart_is_off_by_default_and_a_zero_mark_counts_any_gain():
+    assert es.restart(_state_with_best(-50.0, 9), Config()).mark is None   # es.restart_after = 0
+    cfg = Config().replace(es={"restart_after": 5, "restart_gain": 0.5})
+    s = es.restart(_state_with_best(0.0, 1), cfg)
+    s = es.restart(dataclasses.replace(s, generation=2, parents=_pop(["a"], [-1e-6])), cfg)
+    assert (s.mark, s.mark_generation) == (-1e-6, 2)
+
+
+@needs_device
+def test_a_run_with_restarts_keeps_its_champion_and_resumes_to_the_same_history(tmp_path, make_evaluator, capsys):
+    # restart_gain 1e9: only a first swimmer after a zero mark is a gain, so the search restarts as soon as
+    # es.restart_after generations have passed since a population's first (or its first swimmer)
+    cfg = _tiny(generations=8, restart_after=2, restart_gain=1e9, parent_mean=True)
+    ev = make_evaluator(cfg)
+    whole, split = evolve_whole_and_split(tmp_path, cfg, 5, 8, 4, ev)   # split just after the first restart
+    info = runfile.read_info(whole)
+    ha, hb = info.history, runfile.read_info(split).history
+    np.testing.assert_array_equal(ha["restarts"], hb["restarts"])
+    at = np.flatnonzero(np.diff(np.r_[0, ha["restarts"]]))   # the generations after which it restarted
+    assert len(at) >= 2 and np.all(np.diff(ha["restarts"]) <= 1)
+    # a fresh population is marked in its first generation and stalls restart_after generations later
+    assert np.all(np.diff(at) >= cfg.es.restart_after + 1)
+    for g in at[at + 1 < len(ha["restarts"])] + 1:   # the generation after a restart: random genomes
+        assert ha["sigma_min"][g] == ha["sigma_max"][g] == cfg.es.sigma_init
+    # from the first restart on, the run's best never ranks below the champion of the last restart
+    fit = ha["best_fitness"]
+    for g in range(at[0], len(fit)):
+        assert fit[g] <= fit[at[at <= g][-1]], g
+    st_a, st_b = runfile.load_state(whole), runfile.load_state(split)
+    assert st_a.restarts == st_b.restarts == int(ha["restarts"][-1])
+    assert st_a.champion.genomes[0].values.tolist() == st_b.champion.genomes[0].values.tolist()
+    assert st_a.champion.fitness[0] >= fit[-1]
+    from animat_cl.cli import main
+    assert main(["info", str(whole)]) == 0
+    out = capsys.readouterr().out
+    assert "a restart from random genomes after 2 generations" in out
+    assert f"restarts: {int(ha['restarts'][-1])}, after generations {', '.join(map(str, at))}" in out
