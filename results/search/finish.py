@@ -1,6 +1,6 @@
 """The search experiment's table and figure, at equal swim budgets (docs/search.md, "The experiment").
 
-    python results/search/finish.py [--spec results/search/search.toml] [--paper results/paper/paper]
+    python results/search/finish.py [--spec results/search/search.toml --spec ...] [--paper results/paper/paper]
                                     [--out results/search/figures] [--seeds 30] [--budgets 34455,68955,103455]
 
 For every run of the sweep (one arm per grid point, seeds 1-4) and the paper
@@ -130,7 +130,8 @@ def figure(arms: dict, baseline: list, out: Path, budgets=BUDGETS) -> None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--spec", type=Path, default=HERE / "search.toml")
+    ap.add_argument("--spec", type=Path, action="append",
+                    help="a sweep spec whose grid points are arms (repeatable; default: search.toml and restart.toml)")
     ap.add_argument("--paper", type=Path, default=HERE.parent / "paper" / "paper")
     ap.add_argument("--out", type=Path, default=HERE / "figures")
     ap.add_argument("--seeds", type=int, default=30)
@@ -140,15 +141,19 @@ def main(argv=None) -> int:
     budgets = tuple(int(b) for b in args.budgets.split(","))
     if len(budgets) < 2 or list(budgets) != sorted(budgets):
         ap.error("--budgets: at least two, in increasing order")
-    spec = load_spec(args.spec)
-    run_dir = args.spec.parent / args.spec.stem
+    spec_paths = args.spec or [p for p in (HERE / "search.toml", HERE / "restart.toml") if p.is_file()]
+    specs = [load_spec(p) for p in spec_paths]
     evaluators: dict = {}
-    baseline = [dict(measure(args.paper / f"seed{s}.h5", args.seeds, evaluators, budgets), seed=s) for s in spec.seeds]
+    baseline = [dict(measure(args.paper / f"seed{s}.h5", args.seeds, evaluators, budgets), seed=s)
+                for s in specs[0].seeds]
     arms: dict = {}
-    for run in plan(spec):
-        path = run_dir / run.filename
-        if path.is_file():
-            arms.setdefault(run.point, []).append(dict(measure(path, args.seeds, evaluators, budgets), seed=run.seed))
+    for spec_path, spec in zip(spec_paths, specs):
+        run_dir = spec_path.parent / spec_path.stem
+        for run in plan(spec):
+            path = run_dir / run.filename
+            if path.is_file():
+                arms.setdefault(run.point, []).append(dict(measure(path, args.seeds, evaluators, budgets),
+                                                           seed=run.seed))
     args.out.mkdir(parents=True, exist_ok=True)
     md = table(arms, baseline, budgets)
     print(md)

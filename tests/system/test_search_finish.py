@@ -41,13 +41,18 @@ def test_finish_tables_the_runs_at_equal_budgets(tmp_path, make_evaluator):
     spec_path = tmp_path / "search.toml"
     spec_path.write_text('seeds = [1, 2]\n[base.es]\nmu = 3\nlam = 8\ngenerations = 6\ndraws = 2\n'
                          '[base.swim]\nt_sim = 8.0\n[base.dev]\nsteps = 7\n[grid]\n"es.parent_mean" = [true]\n')
-    (tmp_path / "search").mkdir()
-    for run in plan(load_spec(spec_path)):
-        evolve(tmp_path / "search" / run.filename, run.config, run.seed, evaluator=ev)
+    second = tmp_path / "restart.toml"  # a second spec's arm, its runs in its own folder (seed 2 not made)
+    second.write_text(spec_path.read_text().replace('"es.parent_mean" = [true]', '"es.restart_after" = [2]'))
+    for sp in (spec_path, second):
+        (tmp_path / sp.stem).mkdir()
+        for run in plan(load_spec(sp))[: 2 if sp == spec_path else 1]:
+            evolve(tmp_path / sp.stem / run.filename, run.config, run.seed, evaluator=ev)
     out = tmp_path / "figures"
-    assert load_finish().main(["--spec", str(spec_path), "--paper", str(paper), "--out", str(out),
-                               "--seeds", "3", "--budgets", "40,60"]) == 0
+    assert load_finish().main(["--spec", str(spec_path), "--spec", str(second), "--paper", str(paper),
+                               "--out", str(out), "--seeds", "3", "--budgets", "40,60"]) == 0
     data = json.loads((out / "table.json").read_text())
+    assert {k: [r["seed"] for r in v] for k, v in data["arms"].items()} == {"es.parent_mean=true": [1, 2],
+                                                                           "es.restart_after=2": [1]}
     for row in data["paper_es"]:
         # 8 draws in generation 0, then 8 + 3 re-evaluated parents: cumulative 8, 19, 30, 41, 52, 63
         assert row["generations"] == [2, 4]
