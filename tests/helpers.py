@@ -216,3 +216,13 @@ def scheduler_address(sched_file, proc, log_file, limit_s: float) -> str:
             pytest.fail(f"dask scheduler did not start: {Path(log_file).read_text()[-2000:]}")
         time.sleep(0.2)
     return json.loads(Path(sched_file).read_text())["address"]
+
+
+def load_script(relpath: str, name: str):
+    """The module of a script of this checkout that is not in the package (``results/search/finish.py``)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(name, Path(__file__).resolve().parents[1] / relpath)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod

@@ -7,9 +7,7 @@ tiny runs, against a search table.json written by hand.
 
 from __future__ import annotations
 
-import importlib.util
 import json
-from pathlib import Path
 
 import numpy as np
 
@@ -17,8 +15,8 @@ from animat_cl.analyze.archive import archive_map
 from animat_cl.analyze.replay import archive_of
 from animat_cl.run import evolve
 from animat_cl.sweep.spec import load_spec, plan
+from helpers import load_script
 
-ROOT = Path(__file__).resolve().parents[2]
 SPEC = """seeds = [3, 4]
 [base.es]
 mu = 6
@@ -39,10 +37,7 @@ reevaluate = 3
 
 
 def load_map_finish():
-    spec = importlib.util.spec_from_file_location("map_finish", ROOT / "results" / "search" / "map_finish.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("results/search/map_finish.py", "map_finish")
 
 
 def es_row(seed, last):

@@ -8,9 +8,7 @@ budgets of 40 and 60 draws.
 
 from __future__ import annotations
 
-import importlib.util
 import json
-from pathlib import Path
 
 import numpy as np
 
@@ -19,16 +17,13 @@ from animat_cl.analyze.progress import budget_generations
 from animat_cl.run import evolve
 from animat_cl.store import runfile
 from animat_cl.sweep.spec import load_spec, plan
+from helpers import load_script
 
-ROOT = Path(__file__).resolve().parents[2]
 TINY = {"es": {"mu": 3, "lam": 8, "generations": 6}, "swim": {"t_sim": 8.0}, "dev": {"steps": 7}}
 
 
 def load_finish():
-    spec = importlib.util.spec_from_file_location("search_finish", ROOT / "results" / "search" / "finish.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("results/search/finish.py", "search_finish")
 
 
 def test_finish_tables_the_runs_at_equal_budgets(tmp_path, make_evaluator):
