@@ -1,4 +1,4 @@
-"""Individuals in a run file's HDF5 groups: genomes and populations (layout: docs/run-file.md).
+"""HDF5 groups of a run file: genomes, populations, the ES state, the archive (layout: docs/run-file.md).
 
 A group of genomes holds them concatenated (``offsets``, ``kinds``,
 ``values``); a population group adds one dataset per individual field
@@ -13,7 +13,7 @@ import numpy as np
 
 from animat_cl.organism.genome import Genome
 from animat_cl.search.cases import CASES
-from animat_cl.search.es import Population
+from animat_cl.search.es import ESState, Population
 from animat_cl.search.map_elites import ARRAYS as ARCHIVE_ARRAYS
 from animat_cl.search.map_elites import Elites
 from animat_cl.store.layout import (ARCHIVE_ABOUT, FILTERS, GENOME_ABOUT, POP_ABOUT, POP_OPTIONAL,
@@ -71,3 +71,28 @@ def write_archive(g: h5py.Group, elites: Elites) -> None:
 
 def read_archive(g: h5py.Group) -> Elites:
     return Elites(read_genomes(g["genomes"]), *(g[name][()].astype(ARCHIVE_DTYPES[name]) for name in ARCHIVE_ARRAYS))
+
+
+def write_es_state(cp: h5py.Group, state: ESState) -> None:
+    """The ES's part of a checkpoint group (after ``generation`` and ``rng_state``): the parents (none
+    just after a restart), the steered floor, and with ``es.restart_after`` the champion and the mark."""
+    if state.sigma_floor is not None:
+        cp.attrs["sigma_floor"] = float(state.sigma_floor)
+    if state.parents is not None:
+        write_population(cp.create_group("parents"), state.parents)
+    if state.champion is not None:
+        write_population(cp.create_group("champion"), state.champion)
+    if state.restarts or state.mark is not None:
+        cp.attrs.update(restarts=int(state.restarts), mark_generation=int(state.mark_generation))
+        if state.mark is not None:
+            cp.attrs["mark"] = float(state.mark)
+
+
+def read_es_state(cp: h5py.Group, rng: np.random.Generator) -> ESState:
+    """``write_es_state``'s state back, with the checkpoint's generation and ``rng``."""
+    a = cp.attrs
+    return ESState(int(a["generation"]), read_population(cp["parents"]) if "parents" in cp else None, rng,
+                   float(a["sigma_floor"]) if "sigma_floor" in a else None,
+                   read_population(cp["champion"]) if "champion" in cp else None,
+                   float(a["mark"]) if "mark" in a else None, int(a.get("mark_generation", 0)),
+                   int(a.get("restarts", 0)))

@@ -30,10 +30,10 @@ from animat_cl.config import Config
 from animat_cl.errors import RunFileError, UserError
 from animat_cl.organism.genome import Genome
 from animat_cl.search.cases import CASES
-from animat_cl.search.es import ESState, Population, best_of, new_state
+from animat_cl.search.es import Population, best_of, new_state
 from animat_cl.store import check, filesafe
 from animat_cl.search import map_elites
-from animat_cl.store.groups import read_archive, read_population, write_archive, write_population
+from animat_cl.store.groups import read_archive, read_es_state, write_archive, write_es_state
 from animat_cl.store.layout import (BEST, FILE_SPACE, FILTERS, FORMAT, FORMAT_VERSION, GEN_ROWS, GEN_SCALARS,
                                     BEST_SEED_DISTANCE, GEN_QD, GEN_SEARCH, GENOME_ABOUT, LIBVER, MAX_SEED,
                                     POP_ABOUT, POP_OPTIONAL, ROBUST_ATTRS)
@@ -273,16 +273,7 @@ def append_generation(path, offspring: Population, state, row: dict, target: int
         if qd:
             write_archive(cp.create_group("archive"), state.elites)
         else:
-            if state.sigma_floor is not None:
-                cp.attrs["sigma_floor"] = float(state.sigma_floor)
-            if state.parents is not None:  # none just after a restart
-                write_population(cp.create_group("parents"), state.parents)
-            if state.champion is not None:
-                write_population(cp.create_group("champion"), state.champion)
-            if state.restarts or state.mark is not None:
-                cp.attrs.update(restarts=int(state.restarts), mark_generation=int(state.mark_generation))
-                if state.mark is not None:
-                    cp.attrs["mark"] = float(state.mark)
+            write_es_state(cp, state)
         f.attrs["generations_done"] = state.generation
         if target is not None:
             f.attrs["target_generations"] = int(target)
@@ -366,11 +357,7 @@ def load_state(path):
             rng.bit_generator.state = json.loads(cp.attrs["rng_state"])
             if _map_elites(config):
                 return map_elites.MEState(int(cp.attrs["generation"]), read_archive(cp["archive"]), rng)
-            floor = float(cp.attrs["sigma_floor"]) if "sigma_floor" in cp.attrs else None
-            return ESState(int(cp.attrs["generation"]), read_population(cp["parents"]) if "parents" in cp else None,
-                           rng, floor, read_population(cp["champion"]) if "champion" in cp else None,
-                           float(cp.attrs["mark"]) if "mark" in cp.attrs else None,
-                           int(cp.attrs.get("mark_generation", 0)), int(cp.attrs.get("restarts", 0)))
+            return read_es_state(cp, rng)
         except READ_ERRORS as e:
             raise RunFileError(f"run file {path}: checkpoint unreadable ({_one_line(e)})") from None
 
