@@ -1,6 +1,6 @@
 """The map experiment's table and figures (docs/search.md, "A map of body plans").
 
-    python results/search/map_finish.py [--spec results/search/map.toml] [--es results/search/figures/table.json]
+    python results/search/map_finish.py [--spec results/search/map.toml --spec ...] [--es results/search/figures/table.json]
                                         [--out results/search/figures/map] [--seeds 30]
 
 For every MAP-Elites run of the sweep (one arm per grid point, seeds 1-4), at
@@ -122,7 +122,9 @@ def table(arms: dict, threshold: float = THRESHOLD) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--spec", type=Path, default=HERE / "map.toml")
+    ap.add_argument("--spec", type=Path, action="append",
+                    help="a sweep spec of MAP-Elites runs, its grid points arms (repeatable; default: map.toml and "
+                         "map-k4.toml)")
     ap.add_argument("--es", type=Path, default=HERE / "figures" / "table.json",
                     help="the search experiment's table.json (results/search/finish.py); missing: no comparison")
     ap.add_argument("--out", type=Path, default=HERE / "figures" / "map")
@@ -130,15 +132,14 @@ def main(argv=None) -> int:
     ap.add_argument("--threshold", type=float, default=THRESHOLD,
                     help="the 30-seed mean a good cell reaches (default: the paper's lowest run)")
     args = ap.parse_args(argv)
-    spec = load_spec(args.spec)
-    run_dir = args.spec.parent / args.spec.stem
+    spec_paths = args.spec or [p for p in (HERE / "map.toml", HERE / "map-k4.toml") if p.is_file()]
     es = best_es(args.es)
     args.out.mkdir(parents=True, exist_ok=True)
     evaluators: dict = {}
     arms: dict = {}
     infos = []
-    for run in plan(spec):
-        path = run_dir / run.filename
+    runs = [(sp.parent / sp.stem / run.filename, run) for sp in spec_paths for run in plan(load_spec(sp))]
+    for path, run in runs:
         if not path.is_file():
             continue
         row, m = measure(path, args.seeds, evaluators, args.threshold)
@@ -150,7 +151,7 @@ def main(argv=None) -> int:
         plot_gallery(m, args.out / f"{run.name}-gallery.png", title=title)
         infos.append(runfile.read_info(path))
     if not arms:
-        ap.error(f"no run files of {args.spec} in {run_dir}")
+        ap.error(f"no run files of {', '.join(map(str, spec_paths))} (each in the folder named after it)")
     plot_qd(infos, args.out / "qd.png")
     md = table(arms, args.threshold)
     print(md)
