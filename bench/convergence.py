@@ -37,8 +37,9 @@ def bodies_of(path, generations):
     config, _ = runfile.read_config(path)
     done = runfile.read_info(path).generations_done
     items = [(f"best{g}", *runfile.read_best(path, g)[:2]) for g in generations if 0 <= g < done]
-    parents = runfile.load_state(path).parents
-    items += [(f"parent{i}", gen, int(s)) for i, (gen, s) in enumerate(zip(parents.genomes, parents.seed))]
+    parents = runfile.load_state(path).parents  # None just after a restart (es.restart_after): the bests only
+    if parents is not None:
+        items += [(f"parent{i}", gen, int(s)) for i, (gen, s) in enumerate(zip(parents.genomes, parents.seed))]
     return config, done, swimmable(config, items)
 
 

@@ -49,6 +49,9 @@ def load_evolved() -> dict:
 
 def checkpoint_bodies(path, config):
     state = runfile.load_state(path)
+    if state.parents is None:
+        raise SystemExit(f"{path}: its checkpoint has no parents (the run restarted after its last generation, "
+                         "es.restart_after); use a run file of another generation")
     out = {}
     for i, (g, s) in enumerate(zip(state.parents.genomes, state.parents.seed)):
         body, case = build_body(develop(g, config), config, int(s))
