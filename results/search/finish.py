@@ -37,6 +37,13 @@ from animat_cl.sweep.spec import load_spec, plan
 from animat_cl.swim.evaluator import Evaluator
 
 HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]  # the checkout: committed tables name run files relative to it
+
+
+def shown(path: Path) -> str:
+    """``path`` relative to the checkout when inside it (a committed table points nowhere outside it)."""
+    path = Path(path).resolve()
+    return str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path)
 BUDGETS = (34_455, 68_955, 103_455)  # 300 + 345 (G - 1): paper generations 100, 200, 300
 TARGET_GAIN, GAIN, NOVEL = 1.25, 1.05, 0.20  # the issue's targets
 
@@ -53,7 +60,7 @@ def measure(path: Path, seeds: int, evaluators: dict, budgets=BUDGETS) -> dict:
     lo, hi = gens[0], next((g for g in reversed(gens) if g is not None), None)
     window = slice(lo, hi + 1) if lo is not None else slice(0, 0)
     novel, plans = h["novel"][window], h["plans"][window]
-    return {"run": str(path), "generations": gens, "done": info.generations_done,
+    return {"run": shown(path), "generations": gens, "done": info.generations_done,
             "swims": info.swims_done,
             "mean": [robust[g].mean if g is not None else None for g in gens],
             "sd": [robust[g].sd if g is not None else None for g in gens],

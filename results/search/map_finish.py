@@ -42,6 +42,13 @@ from animat_cl.sweep.spec import load_spec, plan
 from animat_cl.swim.evaluator import Evaluator
 
 HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]  # the checkout: committed tables name run files relative to it
+
+
+def shown(path: Path) -> str:
+    """``path`` relative to the checkout when inside it (a committed table points nowhere outside it)."""
+    path = Path(path).resolve()
+    return str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path)
 THRESHOLD = 53.5                          # the paper's lowest run (30-seed mean)
 COVERAGE, GOOD_CELLS, REACH_SEEDS = 0.30, 10, 2  # the issue's targets
 
@@ -79,7 +86,7 @@ def measure(path: Path, seeds: int, evaluators: dict, threshold: float = THRESHO
         if math.isfinite(flare) and flare >= FIN_RATIO:
             fins.append({"cell": [i, j], "cells": int(m.elites.n_cells[k]), "mean": float(m.means[k]),
                          "rear_flare": float(flare)})
-    row.update(run=str(path), done=info.generations_done, swims=info.swims_done, fins_checked=len(look),
+    row.update(run=shown(path), done=info.generations_done, swims=info.swims_done, fins_checked=len(look),
                tail_fins=fins)
     return row, m
 
