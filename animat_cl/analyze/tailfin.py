@@ -31,9 +31,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from animat_cl.analyze.replay import Individual, trajectory
+from animat_cl.analyze.replay import Individual
 from animat_cl.organism.shape import MIDLINE_DEGREE, cell_spacing, midline_coordinates, principal_axes
-from animat_cl.swim.frames import valid_frames
+from animat_cl.swim.body import Body
+from animat_cl.swim.evaluator import Evaluator
+from animat_cl.swim.frames import record_every, valid_frames
 
 FIN_END = 0.2          # the terminal fraction of the length that holds a fin
 WAIST = (0.2, 0.5)     # the fractions of the length (from the same end) where the waist is looked for
@@ -133,13 +135,16 @@ def rear_flare_of_swim(positions: np.ndarray, frames: np.ndarray) -> float:
     return f.minus if lead > 0 else f.plus
 
 
+def rear_flare_of_body(body: Body, config, evaluator=None) -> float:
+    """``rear_flare_of_swim`` of ``body``'s swim (re-simulated with the eval seed it was built with, at most
+    ``swim.frames.MAX_RECORDS`` + 1 frames); NaN when it diverges before a second frame."""
+    frames = valid_frames((evaluator or Evaluator(config)).simulate(body, record_every(config.swim.n_steps)))
+    return rear_flare_of_swim(body.positions, frames.positions) if len(frames.t) >= 2 else float("nan")
+
+
 def rear_flare_of(ind: Individual, config, evaluator=None) -> float:
-    """``rear_flare_of_swim`` of a stored best, from its swim re-simulated with its stored eval seed
-    (``analyze.replay.trajectory``); NaN when it does not swim or diverges before a second frame."""
-    if not ind.swims:
-        return float("nan")
-    frames = valid_frames(trajectory(ind, config, evaluator))
-    return rear_flare_of_swim(ind.body.positions, frames.positions) if len(frames.t) >= 2 else float("nan")
+    """``rear_flare_of_body`` of a stored best (built with its stored eval seed); NaN when it does not swim."""
+    return rear_flare_of_body(ind.body, config, evaluator) if ind.swims else float("nan")
 
 
 def fin_ends(generations: list, bodies: list) -> dict:

@@ -34,8 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from animat_cl.analyze.archive import archive_map, summary
-from animat_cl.analyze.replay import load_elite
-from animat_cl.analyze.tailfin import FIN_RATIO, rear_flare_of
+from animat_cl.analyze.tailfin import FIN_RATIO, rear_flare_of_body
 from animat_cl.plots.archive import plot_archive, plot_gallery, plot_qd
 from animat_cl.store import runfile
 from animat_cl.sweep.spec import load_spec, plan
@@ -80,11 +79,10 @@ def measure(path: Path, seeds: int, evaluators: dict, threshold: float = THRESHO
     means = np.nan_to_num(m.means, nan=-1.0)
     look = sorted(set(np.flatnonzero(means >= threshold).tolist()) | ({int(np.argmax(means))} if len(means) else set()))
     fins = []
-    for k in look:
-        i, j = m.cells[k]
-        flare = rear_flare_of(load_elite(path, config, i, j), config, ev)
+    for k in look:  # each elite's body as archive_map built it (its base seed): None when it does not swim
+        flare = rear_flare_of_body(m.bodies[k], config, ev) if m.bodies[k] is not None else math.nan
         if math.isfinite(flare) and flare >= FIN_RATIO:
-            fins.append({"cell": [i, j], "cells": int(m.elites.n_cells[k]), "mean": float(m.means[k]),
+            fins.append({"cell": list(m.cells[k]), "cells": int(m.elites.n_cells[k]), "mean": float(m.means[k]),
                          "rear_flare": float(flare)})
     row.update(run=shown(path), done=info.generations_done, swims=info.swims_done, fins_checked=len(look),
                tail_fins=fins)
