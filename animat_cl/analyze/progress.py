@@ -107,6 +107,12 @@ def search_history(info) -> dict:
     return out
 
 
+def restart_generations(restarts) -> np.ndarray:
+    """(R,) int64: the generations after which the ES restarted, from the cumulative (G,) ``restarts``
+    of a run file (``es.restart_after``)."""
+    return np.flatnonzero(np.diff(np.r_[0, np.asarray(restarts)]) > 0)
+
+
 def paper_swims(config, generations: int) -> np.ndarray:
     """(G,) cumulative fitness draws of the paper's ES: lam in generation 0, then lam + mu a generation with
     es.reevaluate (300 + 299 x 345 = 103,455 by generation 299), the guard's dt / 2 swims not counted (they

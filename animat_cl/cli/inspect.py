@@ -16,6 +16,7 @@ import math
 import numpy as np
 
 from animat_cl.analyze import replay as rp
+from animat_cl.analyze.progress import restart_generations
 from animat_cl.cli.common import add_command, add_which, check_which, num
 from animat_cl.errors import UserError
 from animat_cl.search.robust import robust as robust_of_genome
@@ -88,7 +89,7 @@ def info(args) -> int:
                   f"{int(h['plans'][g])} plans among the offspring of generation {g}; "
                   f"{info.swims_done} fitness draws in all")
         if es.restart_after and "restarts" in h:
-            at = np.flatnonzero(np.diff(np.r_[0, h["restarts"]]) > 0)
+            at = restart_generations(h["restarts"])
             print(f"  restarts: {int(h['restarts'][g])}" + (f", after generation{'s' if len(at) > 1 else ''} "
                                                              f"{', '.join(map(str, at))}" if len(at) else ""))
     if "qd_score" in h and info.generations_done:

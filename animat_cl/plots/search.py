@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from animat_cl.analyze.progress import search_history
+from animat_cl.analyze.progress import restart_generations, search_history
 from animat_cl.plots._draw import figure, save
 
 
@@ -39,7 +39,7 @@ def plot_search(infos: list, progress: list, path: Path) -> Path:
             stored = True
             c.plot(g, h["novel"], color=col, label=f"{label}: new plans")
             c2.plot(g, h["plans"], color=col, ls=":", lw=1)
-        for r in np.flatnonzero(np.diff(np.r_[0, h["restarts"]]) > 0):  # es.restart_after: a fresh population
+        for r in restart_generations(h["restarts"]):  # es.restart_after: a fresh population
             for ax in (a, b, c):
                 ax.axvline(r + 0.5, color=col, ls="--", lw=0.8, alpha=0.6)
     n_seeds = progress[0].n_seeds if progress else 30
