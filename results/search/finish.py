@@ -38,14 +38,14 @@ from animat_cl.swim.evaluator import Evaluator
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]  # the checkout: committed tables name run files relative to it
+BUDGETS = (34_455, 68_955, 103_455)  # 300 + 345 (G - 1): paper generations 100, 200, 300
+TARGET_GAIN, GAIN, NOVEL = 1.25, 1.05, 0.20  # the issue's targets
 
 
 def shown(path: Path) -> str:
     """``path`` relative to the checkout when inside it (a committed table points nowhere outside it)."""
     path = Path(path).resolve()
     return str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path)
-BUDGETS = (34_455, 68_955, 103_455)  # 300 + 345 (G - 1): paper generations 100, 200, 300
-TARGET_GAIN, GAIN, NOVEL = 1.25, 1.05, 0.20  # the issue's targets
 
 
 def measure(path: Path, seeds: int, evaluators: dict, budgets=BUDGETS) -> dict:

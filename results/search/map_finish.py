@@ -42,14 +42,14 @@ from animat_cl.swim.evaluator import Evaluator
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]  # the checkout: committed tables name run files relative to it
+THRESHOLD = 53.5                          # the paper's lowest run (30-seed mean)
+COVERAGE, GOOD_CELLS, REACH_SEEDS = 0.30, 10, 2  # the issue's targets
 
 
 def shown(path: Path) -> str:
     """``path`` relative to the checkout when inside it (a committed table points nowhere outside it)."""
     path = Path(path).resolve()
     return str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path)
-THRESHOLD = 53.5                          # the paper's lowest run (30-seed mean)
-COVERAGE, GOOD_CELLS, REACH_SEEDS = 0.30, 10, 2  # the issue's targets
 
 
 def best_es(table_json: Path | None) -> dict:
